@@ -1,0 +1,62 @@
+//! Command-line interface. Each subcommand lives in its own file and only parses arguments,
+//! calls the library and prints; no physics or learning logic lives here.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod bench;
+mod eval;
+mod fly;
+mod parity;
+mod replay;
+mod train;
+
+/// flyonic: the Flyonic drone simulator, its RL environments and PPO training, in Rust.
+///
+/// Start here:
+///   flyonic train                      train the 3D quadrotor (slow phase) on the built-in config
+///   flyonic fly --env quadrotor3d --controller hover --out runs/hover
+///   flyonic replay validation/*.json   check the physics against the recorded reference cases
+///   flyonic bench                      measure simulator speed
+#[derive(Parser)]
+#[command(name = "flyonic", version, about, long_about, verbatim_doc_comment)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Replay reference case files and compare every output with its `expected` value.
+    Replay(replay::ReplayArgs),
+    /// Cross-check Rust against the original Julia Flyonic, case by case (needs `--features julia`).
+    Parity(parity::ParityArgs),
+    /// Measure simulator and training throughput.
+    Bench(bench::BenchArgs),
+    /// Fly one episode with a simple controller or a trained policy; write trajectory and plots.
+    Fly(fly::FlyArgs),
+    /// Train a PPO policy from a TOML config (default: built-in 3D quadrotor slow phase).
+    Train(train::TrainArgs),
+    /// Evaluate a trained policy with the paper's metrics.
+    Eval(eval::EvalArgs),
+}
+
+/// Parse the arguments, run the subcommand, turn errors into a message and exit code 1.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Replay(a) => replay::run(a),
+        Command::Parity(a) => parity::run(a),
+        Command::Bench(a) => bench::run(a),
+        Command::Fly(a) => fly::run(a),
+        Command::Train(a) => train::run(a),
+        Command::Eval(a) => eval::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

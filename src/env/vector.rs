@@ -1,0 +1,49 @@
+//! The interface a learner uses to step many environments at once.
+
+/// N environments stepped together with auto-reset.
+///
+/// Buffers are flat and row-major: observation of env `i` is `obs[i*obs_dim..(i+1)*obs_dim]`,
+/// its action `actions[i*action_dim..(i+1)*action_dim]`. Implementations must not allocate in
+/// [`VecEnvironment::step`] and must never write a non-finite observation: an env whose state or
+/// action becomes non-finite ends its episode (`done = true`) and is reset.
+pub trait VecEnvironment {
+    /// Number of environments N.
+    fn num_envs(&self) -> usize;
+    /// Length of one observation.
+    fn obs_dim(&self) -> usize;
+    /// Length of one action.
+    fn action_dim(&self) -> usize;
+    /// Reset every env (each from its own seeded RNG stream) and write the N observations.
+    fn reset_all(&mut self, obs: &mut [f64]);
+    /// Step every env with its action; write per-env reward, `done` (terminated or truncated:
+    /// faithful default treats both as terminal) and `truncated`, then auto-reset the finished
+    /// envs so that `obs` holds the first observation of their next episode.
+    fn step(
+        &mut self,
+        actions: &[f64],
+        obs: &mut [f64],
+        rewards: &mut [f64],
+        dones: &mut [bool],
+        truncated: &mut [bool],
+    );
+    /// Move the summaries of the episodes that ended since the last call into `out`
+    /// (in env order within a step, steps in order).
+    fn drain_finished(&mut self, out: &mut Vec<EpisodeSummary>);
+}
+
+/// What a finished episode reports to the learner (spec §7.5 metrics are built from these).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EpisodeSummary {
+    /// Sum of the per-step rewards.
+    pub episode_return: f64,
+    /// Number of steps taken.
+    pub length: usize,
+    /// Every waypoint reached in order.
+    pub success: bool,
+    /// Simulated time at the end of the episode [s].
+    pub t_end: f64,
+    /// Length of the waypoint polyline without the dummy segment (`norm_way`) [m].
+    pub path_length: f64,
+    /// The episode ended on the time limit.
+    pub truncated: bool,
+}

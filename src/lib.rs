@@ -1,0 +1,28 @@
+//! flyonic-rs: a native Rust port of the Flyonic drone simulator (TUM), the environments of
+//! *"Time-optimal Flying a VTOL Drone"* and PPO training for them.
+//!
+//! Layout, in reading order: [`params`] (typed parameter sets) → [`model`] (force/torque models)
+//! → [`integrate`] (rigid-body integrators) → [`path`] (waypoints and progress) → [`cases`]
+//! (the JSON case format and replay) → `julia` (the jlrs parity bridge, feature `julia`) →
+//! [`env`] (RL environments) → [`policy`] / [`trainer`] (PPO) → `cli` (the `flyonic` binary).
+//!
+//! Frames and names: `_w` = world frame W (z up), `_b` = body frame B. `x_w` position in W,
+//! `v_b` velocity in B, `r_w` rotation matrix whose columns are the body axes in W
+//! (`v_w = r_w · v_b`), `omega_b` body angular velocity in B. See `docs/frames.md`.
+
+pub mod env;
+pub mod error;
+pub mod integrate;
+#[cfg(feature = "julia")]
+pub mod julia;
+pub mod model;
+pub mod params;
+pub mod path;
+pub mod rotation;
+
+pub use error::{Error, Result};
+
+/// A 3-vector of f64 (positions, velocities, forces, torques).
+pub type Vec3 = nalgebra::Vector3<f64>;
+/// A 3×3 f64 matrix (rotations, inertia tensors).
+pub type Mat3 = nalgebra::Matrix3<f64>;

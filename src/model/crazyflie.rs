@@ -1,0 +1,30 @@
+//! Crazyflie 2.0 quadrotor, `crazyflie_model` (spec §2.2, Förster 2015 system identification).
+
+use super::Wrench;
+use crate::params::ThrustCoefficients;
+use crate::Vec3;
+
+/// Body wrench of the Crazyflie for four motor PWM commands.
+///
+/// `p_i = clamp(pwm_i, 0, pwm_max)`, `T_i = a·p_i² + b·p_i + c`, `Q_i = κ_Q·T_i + d`;
+/// `τ_B = [arm·(T3 + T4 − T1 − T2), arm·(T2 + T3 − T1 − T4), Q1 + Q3 − Q2 − Q4]`,
+/// `F_B = [0, 0, T1 + T2 + T3 + T4]` (thrust along +z_B). The thrust floor at PWM 0 is `c`, not 0.
+pub fn crazyflie_model(pwm: &[f64; 4], k: &ThrustCoefficients) -> Wrench {
+    let mut thrust = [0.0; 4];
+    let mut torque = [0.0; 4];
+    for i in 0..4 {
+        let p = pwm[i].min(k.pwm_max).max(0.0);
+        thrust[i] = k.a * (p * p) + k.b * p + k.c;
+        torque[i] = k.torque_per_thrust * thrust[i] + k.d;
+    }
+    let [t1, t2, t3, t4] = thrust;
+    let [q1, q2, q3, q4] = torque;
+    Wrench {
+        torque_b: Vec3::new(
+            (t3 + t4 - t1 - t2) * k.arm,
+            (t2 + t3 - t1 - t4) * k.arm,
+            q1 + q3 - q2 - q4,
+        ),
+        force_b: Vec3::new(0.0, 0.0, t1 + t2 + t3 + t4),
+    }
+}
