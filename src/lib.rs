@@ -10,6 +10,7 @@
 //! `v_b` velocity in B, `r_w` rotation matrix whose columns are the body axes in W
 //! (`v_w = r_w · v_b`), `omega_b` body angular velocity in B. See `docs/frames.md`.
 
+pub mod bench;
 pub mod env;
 pub mod error;
 pub mod integrate;

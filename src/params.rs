@@ -8,7 +8,7 @@ use crate::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Rigid-body parameters read by the integrators: mass `m` [kg], inertia `J` [kg·m²] (body frame),
+/// Rigid-body parameters read by the integrators: mass `m` \[kg\], inertia `J` [kg·m²] (body frame),
 /// its inverse `J⁻¹` (derived at construction) and the quadratic rotation damping `D`
 /// (`τ_damp = sign(ω) ∘ ω² ∘ D`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -24,7 +24,7 @@ pub struct Body {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BodySpec {
-    /// Mass [kg], > 0.
+    /// Mass \[kg\], > 0.
     pub mass: f64,
     /// Inertia tensor as rows [kg·m²], symmetric positive definite.
     pub inertia: [[f64; 3]; 3],
@@ -98,7 +98,7 @@ impl Body {
         })
     }
 
-    /// Mass m [kg].
+    /// Mass m \[kg\].
     pub fn mass(&self) -> f64 {
         self.mass
     }
@@ -169,7 +169,7 @@ fn crazyflie_body(scale: f64, damping: f64) -> Body {
 pub struct VtolParams {
     /// Air density ρ [kg/m³].
     pub air_density: f64,
-    /// Propeller disk area A_d [m²].
+    /// Propeller disk area A_d \[m²\].
     pub prop_disk: f64,
     /// Aerodynamic pitching-moment coefficient kp1.
     pub kp1: f64,
@@ -185,7 +185,7 @@ pub struct VtolParams {
     pub c_roll: f64,
     /// Propeller reaction torque per thrust κ [N·m/N].
     pub torque_to_thrust: f64,
-    /// Propeller offset along y_B, l [m].
+    /// Propeller offset along y_B, l \[m\].
     pub prop_distance: f64,
     /// Lift coefficients kl1, kl2, kl3.
     pub kl1: f64,
@@ -199,11 +199,11 @@ pub struct VtolParams {
     pub kd2: f64,
     /// See `kd1`.
     pub kd3: f64,
-    /// Rotor thrust limits [N], f_min ≤ f_max.
+    /// Rotor thrust limits \[N\], f_min ≤ f_max.
     pub f_min: f64,
     /// See `f_min`.
     pub f_max: f64,
-    /// Flap angle limits [rad], δ_min ≤ δ_max.
+    /// Flap angle limits \[rad\], δ_min ≤ δ_max.
     pub delta_min: f64,
     /// See `delta_min`.
     pub delta_max: f64,
@@ -298,13 +298,13 @@ pub struct ThrustCoefficients {
     pub a: f64,
     /// Linear thrust coefficient b [N/PWM].
     pub b: f64,
-    /// Constant thrust c [N] (the thrust floor at PWM 0).
+    /// Constant thrust c \[N\] (the thrust floor at PWM 0).
     pub c: f64,
     /// Constant reaction torque d [N·m].
     pub d: f64,
     /// Reaction torque per thrust [N·m/N].
     pub torque_per_thrust: f64,
-    /// Moment arm of the roll/pitch torques [m].
+    /// Moment arm of the roll/pitch torques \[m\].
     pub arm: f64,
     /// Largest PWM command.
     pub pwm_max: f64,
@@ -395,9 +395,9 @@ pub struct McParams {
     pub c_pitch: f64,
     /// Flap → roll gain.
     pub c_roll: f64,
-    /// Propeller offset [m].
+    /// Propeller offset \[m\].
     pub prop_distance: f64,
-    /// Asymmetry of the propeller offsets [m].
+    /// Asymmetry of the propeller offsets \[m\].
     pub prop_shift: f64,
     /// Pitching-moment coefficient.
     pub kp1: f64,

@@ -10,7 +10,7 @@ use crate::Vec3;
 /// State of a rigid body with a quaternion attitude (ReferenceFrameRotations conventions).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuaternionState {
-    /// Position in W [m].
+    /// Position in W \[m\].
     pub x_w: Vec3,
     /// Linear velocity in B [m/s].
     pub v_b: Vec3,
@@ -18,7 +18,7 @@ pub struct QuaternionState {
     pub q_w: Quaternion,
     /// Angular velocity in B [rad/s].
     pub omega_b: Vec3,
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
 }
 

@@ -10,7 +10,7 @@ use crate::{Mat3, Vec3};
 /// State of a rigid body with a rotation-matrix attitude.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RigidBodyState {
-    /// Position in W [m].
+    /// Position in W \[m\].
     pub x_w: Vec3,
     /// Linear velocity expressed in B [m/s].
     pub v_b: Vec3,
@@ -18,7 +18,7 @@ pub struct RigidBodyState {
     pub r_w: Mat3,
     /// Angular velocity of B relative to W, in B [rad/s].
     pub omega_b: Vec3,
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
 }
 
@@ -77,6 +77,7 @@ impl Default for SimpleOptions {
 /// t1   = t0 + Δt;                   v_B1 = R1ᵀ·v_W1
 /// ```
 /// Only the first Magnus term is used and `R1` is not re-orthonormalised (quirks of the original).
+#[inline]
 pub fn rigid_body_simple(
     w: &Wrench,
     s: &RigidBodyState,

@@ -9,6 +9,7 @@ use crate::Vec3;
 /// `p_i = clamp(pwm_i, 0, pwm_max)`, `T_i = a·p_i² + b·p_i + c`, `Q_i = κ_Q·T_i + d`;
 /// `τ_B = [arm·(T3 + T4 − T1 − T2), arm·(T2 + T3 − T1 − T4), Q1 + Q3 − Q2 − Q4]`,
 /// `F_B = [0, 0, T1 + T2 + T3 + T4]` (thrust along +z_B). The thrust floor at PWM 0 is `c`, not 0.
+#[inline]
 pub fn crazyflie_model(pwm: &[f64; 4], k: &ThrustCoefficients) -> Wrench {
     let mut thrust = [0.0; 4];
     let mut torque = [0.0; 4];

@@ -11,7 +11,7 @@ use crate::Vec3;
 /// Angle of attack and airspeed seen by the wing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Airflow {
-    /// `α = atan2(v_z, v_x)` [rad].
+    /// `α = atan2(v_z, v_x)` \[rad\].
     pub angle_of_attack: f64,
     /// `ν = sqrt(v_z² + v_x²)` [m/s].
     pub airspeed: f64,

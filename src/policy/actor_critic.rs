@@ -1,0 +1,291 @@
+//! The actor-critic pair of spec §7.1 over one flat parameter vector.
+//!
+//! * Actor: trunk `obs → h₁ → … → h_k` (activation on every trunk layer), then heads
+//!   `μ = W_μ h_k + b_μ` and, state-dependent (faithful), `logσ = W_σ h_k + b_σ`. The two heads
+//!   are stored as one fused `[2 n_a × h_k]` layer so a forward pass is one product; with
+//!   state-independent `logσ` the head is `μ` only and `logσ` is a free parameter vector.
+//! * Critic: `obs → h₁ → … → h_k → 1` (activation on the hidden layers, identity output).
+//!
+//! Defaults (3D): 21 → 256 → 256 tanh, 4 actions; (2D): 11 → 128 → 128, 2 actions.
+//!
+//! Tensor names and shapes follow PyTorch (`[out, in]` weights): `actor.trunk.{i}.weight`,
+//! `actor.trunk.{i}.bias`, `actor.mu.weight`, `actor.mu.bias`, `actor.log_std.weight`,
+//! `actor.log_std.bias` (or `actor.log_std` `[n_a]` when state-independent),
+//! `critic.trunk.{i}.weight`, `critic.trunk.{i}.bias`, `critic.out.weight`, `critic.out.bias`.
+
+use super::mlp::{Activation, Mlp};
+use super::scalar::Real;
+use crate::{Error, Result};
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// How `logσ` is produced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LogStdMode {
+    /// A linear head on the actor trunk (the original `GaussianNetwork`).
+    StateDependent,
+    /// One learned value per action dimension (CleanRL's default).
+    StateIndependent,
+}
+
+/// Sizes and kinds of the two networks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActorCriticSpec {
+    /// Observation length.
+    pub obs_dim: usize,
+    /// Action length.
+    pub action_dim: usize,
+    /// Hidden widths (actor trunk and critic alike).
+    pub hidden: Vec<usize>,
+    /// Hidden activation.
+    pub activation: Activation,
+    /// `logσ` parametrisation.
+    pub log_std: LogStdMode,
+    /// Initial value of the free `logσ` (state-independent mode only).
+    pub log_std_init: f64,
+}
+
+/// A named tensor inside the flat parameter vector.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TensorInfo {
+    /// PyTorch-style dotted name.
+    pub name: String,
+    /// Shape (`[out, in]` for weights).
+    pub shape: Vec<usize>,
+    /// First element in the flat vector.
+    pub offset: usize,
+}
+
+impl TensorInfo {
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        self.shape.iter().product()
+    }
+
+    /// True for an empty tensor.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Actor and critic with their parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActorCritic<T> {
+    spec: ActorCriticSpec,
+    actor: Mlp,
+    critic: Mlp,
+    log_std_offset: Option<usize>,
+    tensors: Vec<TensorInfo>,
+    /// All parameters: actor, then the free `logσ` (if any), then critic.
+    pub params: Vec<T>,
+}
+
+impl<T: Real> ActorCritic<T> {
+    /// Networks with all parameters zero.
+    pub fn zeros(spec: &ActorCriticSpec) -> Result<Self> {
+        if spec.obs_dim == 0 || spec.action_dim == 0 {
+            return Err(Error::invalid(
+                "network dimensions",
+                format!("obs {} / action {}", spec.obs_dim, spec.action_dim),
+                "must both be ≥ 1",
+            ));
+        }
+        if let Some(w) = spec.hidden.iter().find(|&&w| w == 0) {
+            return Err(Error::invalid("policy.hidden", w, "every width must be ≥ 1"));
+        }
+        let na = spec.action_dim;
+        let head = match spec.log_std {
+            LogStdMode::StateDependent => 2 * na,
+            LogStdMode::StateIndependent => na,
+        };
+        let mut sizes = vec![spec.obs_dim];
+        sizes.extend(&spec.hidden);
+        let mut actor_sizes = sizes.clone();
+        actor_sizes.push(head);
+        let actor = Mlp::new(&actor_sizes, spec.activation, Activation::Identity, 0);
+        let mut off = actor.end();
+        let log_std_offset = match spec.log_std {
+            LogStdMode::StateIndependent => {
+                off += na;
+                Some(off - na)
+            }
+            LogStdMode::StateDependent => None,
+        };
+        let mut critic_sizes = sizes;
+        critic_sizes.push(1);
+        let critic = Mlp::new(&critic_sizes, spec.activation, Activation::Identity, off);
+        let n = critic.end();
+
+        let mut tensors = Vec::new();
+        let k = spec.hidden.len();
+        for (i, l) in actor.layers().iter().enumerate() {
+            if i < k {
+                tensors.push(TensorInfo {
+                    name: format!("actor.trunk.{i}.weight"),
+                    shape: vec![l.out_dim, l.in_dim],
+                    offset: l.weight,
+                });
+                tensors.push(TensorInfo { name: format!("actor.trunk.{i}.bias"), shape: vec![l.out_dim], offset: l.bias });
+            } else {
+                // Fused head: rows 0..na are μ, rows na..2na are logσ; same for the bias.
+                tensors.push(TensorInfo { name: "actor.mu.weight".into(), shape: vec![na, l.in_dim], offset: l.weight });
+                tensors.push(TensorInfo { name: "actor.mu.bias".into(), shape: vec![na], offset: l.bias });
+                if spec.log_std == LogStdMode::StateDependent {
+                    tensors.push(TensorInfo {
+                        name: "actor.log_std.weight".into(),
+                        shape: vec![na, l.in_dim],
+                        offset: l.weight + na * l.in_dim,
+                    });
+                    tensors.push(TensorInfo { name: "actor.log_std.bias".into(), shape: vec![na], offset: l.bias + na });
+                }
+            }
+        }
+        if let Some(o) = log_std_offset {
+            tensors.push(TensorInfo { name: "actor.log_std".into(), shape: vec![na], offset: o });
+        }
+        for (i, l) in critic.layers().iter().enumerate() {
+            let stem = if i < k { format!("critic.trunk.{i}") } else { "critic.out".to_string() };
+            tensors.push(TensorInfo { name: format!("{stem}.weight"), shape: vec![l.out_dim, l.in_dim], offset: l.weight });
+            tensors.push(TensorInfo { name: format!("{stem}.bias"), shape: vec![l.out_dim], offset: l.bias });
+        }
+        debug_assert_eq!(tensors.iter().map(TensorInfo::len).sum::<usize>(), n);
+        Ok(ActorCritic { spec: spec.clone(), actor, critic, log_std_offset, tensors, params: vec![T::zero(); n] })
+    }
+
+    /// Freshly initialised networks: Glorot-uniform weights, zero biases (spec §7.1; actor first,
+    /// then critic, as the original draws them), free `logσ` at `log_std_init`.
+    pub fn new<R: Rng + ?Sized>(spec: &ActorCriticSpec, rng: &mut R) -> Result<Self> {
+        let mut ac = Self::zeros(spec)?;
+        ac.actor.init_glorot(&mut ac.params, rng);
+        if let Some(o) = ac.log_std_offset {
+            let v = T::of(spec.log_std_init);
+            ac.params[o..o + spec.action_dim].iter_mut().for_each(|p| *p = v);
+        }
+        ac.critic.init_glorot(&mut ac.params, rng);
+        Ok(ac)
+    }
+
+    /// The sizes this pair was built from.
+    pub fn spec(&self) -> &ActorCriticSpec {
+        &self.spec
+    }
+
+    /// The actor network (trunk and fused head).
+    pub fn actor(&self) -> &Mlp {
+        &self.actor
+    }
+
+    /// The critic network.
+    pub fn critic(&self) -> &Mlp {
+        &self.critic
+    }
+
+    /// Offset of the free `logσ` vector (state-independent mode).
+    pub fn log_std_offset(&self) -> Option<usize> {
+        self.log_std_offset
+    }
+
+    /// Named tensors in storage order.
+    pub fn tensors(&self) -> &[TensorInfo] {
+        &self.tensors
+    }
+
+    /// Number of parameters.
+    pub fn num_params(&self) -> usize {
+        self.params.len()
+    }
+
+    /// Observation length.
+    pub fn obs_dim(&self) -> usize {
+        self.spec.obs_dim
+    }
+
+    /// Action length.
+    pub fn action_dim(&self) -> usize {
+        self.spec.action_dim
+    }
+
+    /// `(μ, logσ)` of batch row `row`, given the actor output `out` of the last forward pass.
+    pub fn dist_row<'a>(&'a self, out: &'a [T], row: usize) -> (&'a [T], &'a [T]) {
+        let na = self.spec.action_dim;
+        match self.log_std_offset {
+            None => {
+                let r = &out[row * 2 * na..(row + 1) * 2 * na];
+                (&r[..na], &r[na..])
+            }
+            Some(o) => (&out[row * na..(row + 1) * na], &self.params[o..o + na]),
+        }
+    }
+
+    /// A copy converted to another scalar type.
+    pub fn cast<U: Real>(&self) -> ActorCritic<U> {
+        ActorCritic {
+            spec: self.spec.clone(),
+            actor: self.actor.clone(),
+            critic: self.critic.clone(),
+            log_std_offset: self.log_std_offset,
+            tensors: self.tensors.clone(),
+            params: self.params.iter().map(|p| U::of(p.f64())).collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    fn spec_3d() -> ActorCriticSpec {
+        ActorCriticSpec {
+            obs_dim: 21,
+            action_dim: 4,
+            hidden: vec![256, 256],
+            activation: Activation::Tanh,
+            log_std: LogStdMode::StateDependent,
+            log_std_init: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_3d_networks_have_the_papers_sizes() {
+        // Actor: 21·256+256 + 256·256+256 + 2·(256·4+4) = 5632 + 65792 + 2056 = 73480;
+        // critic: 5632 + 65792 + 257 = 71681.
+        let ac = ActorCritic::<f32>::new(&spec_3d(), &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
+        assert_eq!(ac.num_params(), 73_480 + 71_681);
+        let names: Vec<_> = ac.tensors().iter().map(|t| (t.name.as_str(), t.shape.clone())).collect();
+        assert_eq!(names[0], ("actor.trunk.0.weight", vec![256, 21]));
+        assert_eq!(names[4], ("actor.mu.weight", vec![4, 256]));
+        assert_eq!(names[6], ("actor.log_std.weight", vec![4, 256]));
+        assert_eq!(names.last().unwrap(), &("critic.out.bias", vec![1]));
+        // Tensors tile the vector without overlap.
+        let mut t = ac.tensors().to_vec();
+        t.sort_by_key(|t| t.offset);
+        let mut next = 0;
+        for x in &t {
+            assert_eq!(x.offset, next, "{}", x.name);
+            next += x.len();
+        }
+        assert_eq!(next, ac.num_params());
+    }
+
+    #[test]
+    fn state_independent_log_std_is_a_free_vector() {
+        let mut s = spec_3d();
+        s.log_std = LogStdMode::StateIndependent;
+        s.log_std_init = -0.5;
+        let ac = ActorCritic::<f64>::new(&s, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
+        let o = ac.log_std_offset().unwrap();
+        assert_eq!(&ac.params[o..o + 4], &[-0.5; 4]);
+        assert_eq!(ac.num_params(), (5632 + 65792 + 256 * 4 + 4) + 4 + 71_681);
+    }
+
+    #[test]
+    fn zero_sizes_are_refused() {
+        let mut s = spec_3d();
+        s.hidden = vec![256, 0];
+        let e = ActorCritic::<f32>::zeros(&s).unwrap_err().to_string();
+        assert!(e.contains("policy.hidden"), "{e}");
+    }
+}

@@ -1,0 +1,45 @@
+//! The physics step must not touch the heap: a counting global allocator proves it.
+
+use flyonic::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
+use flyonic::model::{crazyflie_model, vtol_model};
+use flyonic::params::{CrazyflieParams, VtolParams};
+use flyonic::{Mat3, Vec3};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn model_and_integrator_steps_do_not_allocate() {
+    let cf = CrazyflieParams::crazyflie();
+    let vt = VtolParams::eth_vtol();
+    let opt = SimpleOptions::default();
+    let mut s = RigidBodyState::at_rest(Vec3::zeros(), Mat3::identity());
+    let before = ALLOCS.load(Ordering::SeqCst);
+    for i in 0..10_000 {
+        let p = 30_000.0 + (i % 13) as f64 * 100.0;
+        let w = crazyflie_model(&[p, p + 10.0, p - 10.0, p], &cf.thrust);
+        s = rigid_body_simple(&w, &s, 0.025, &cf.body, &opt);
+        let w2 = vtol_model(&s.v_b, &[0.5, 0.6, 0.1, -0.1], &vt);
+        std::hint::black_box(w2);
+        if i % 100 == 99 {
+            assert!(s.is_finite());
+            s = RigidBodyState::at_rest(Vec3::zeros(), Mat3::identity());
+        }
+    }
+    assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0);
+}
