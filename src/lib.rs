@@ -19,6 +19,7 @@ pub mod julia;
 pub mod model;
 pub mod params;
 pub mod path;
+pub mod policy;
 pub mod rotation;
 
 pub use error::{Error, Result};

@@ -3,8 +3,8 @@
 
 use approx::assert_relative_eq;
 use flyonic::integrate::{
-    rigid_body_quaternion, rigid_body_simple, QuaternionOptions, QuaternionState, RigidBodyState,
-    SimpleOptions,
+    rigid_body_quaternion, rigid_body_simple, rotation_damping_torque, QuaternionOptions, QuaternionState,
+    RigidBodyState, SimpleOptions,
 };
 use flyonic::model::Wrench;
 use flyonic::params::CrazyflieParams;
@@ -131,4 +131,28 @@ fn quaternion_renormalize_option_keeps_unit_length() {
     // Explicit Euler on the quaternion grows |Q| (quirk kept by default).
     assert!(a.q_w.norm() > 1.01, "{}", a.q_w.norm());
     assert_relative_eq!(b.q_w.norm(), 1.0, epsilon = 1e-14);
+}
+
+/// Julia's `sign` (−1, ±0, +1), unlike `f64::signum`.
+fn julia_sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        x
+    }
+}
+
+#[test]
+fn damping_equals_sign_times_square_bit_for_bit() {
+    let d = Vec3::new(1e-8, 3.0, 0.7);
+    for &w in &[0.0, -0.0, 1.5, -1.5, 1e-200, -3.3e7, 0.1, -0.30000000000000004] {
+        let omega = Vec3::new(w, -w, w * 0.5);
+        let got = rotation_damping_torque(&omega, &d);
+        for i in 0..3 {
+            let want = julia_sign(omega[i]) * (omega[i] * omega[i]) * d[i];
+            assert_eq!(got[i].to_bits(), want.to_bits(), "ω = {}", omega[i]);
+        }
+    }
 }

@@ -77,7 +77,8 @@ function load_flyonic!(dir::AbstractString = get(ENV, "FLYONIC_DIR", ""))
     include_flyonic(mod, src, "VtolsConfig.jl", nothing)   # top-level parameter dictionaries
     include_flyonic(mod, src, "Utils.jl", :Utils)
 
-    CHECKOUT[] = Checkout(String(dir), git_commit(dir), mod, Dict{Symbol,Vector{Float64}}(), nothing)
+    root = abspath(dir)
+    CHECKOUT[] = Checkout(root, git_commit(root), mod, Dict{Symbol,Vector{Float64}}(), nothing)
     return source_string()
 end
 
@@ -120,17 +121,20 @@ The `source` of a recorded case file, e.g. `"Julia 1.10.4, Flyonic rl-min-time-f
 """
 function source_string()
     c = checkout()
-    return "Julia $(VERSION), Flyonic $(splitpath(abspath(c.dir))[end])@$(c.commit)"
+    return "Julia $(VERSION), Flyonic $(splitpath(c.dir)[end])@$(c.commit)"
 end
 
 # The Flyonic code was defined after the harness's methods were compiled, so every access goes
 # through `invokelatest` (otherwise a caller that loads and evaluates within one function call hits
 # world-age errors).
-has_global(c::Checkout, name::Symbol) = Base.invokelatest(isdefined, c.mod, name)::Bool
-
+"The value of global `name` (function or parameter dictionary) in the loaded Flyonic sources."
 function flyonic_global(c::Checkout, name::Symbol)
-    has_global(c, name) || error("this Flyonic checkout defines no `$name`$(get(MISSING_HINTS, name, ""))")
-    return Base.invokelatest(getfield, c.mod, name)
+    try
+        return Base.invokelatest(getfield, c.mod, name)
+    catch err
+        err isa UndefVarError || rethrow()
+        error("this Flyonic checkout defines no `$name`$(get(MISSING_HINTS, name, ""))")
+    end
 end
 
 flyonic_call(c::Checkout, name::Symbol, args...) =

@@ -99,9 +99,9 @@ function observe!(env::RolloutEnv)
         s[8] = target[1] - x[1]
         s[9] = target[3] - x[3]
         if cp <= env.num_waypoints
-            next = env.waypoints[cp + 1]
-            s[10] = next[1] - target[1]
-            s[11] = next[3] - target[3]
+            following = env.waypoints[cp + 1]
+            s[10] = following[1] - target[1]
+            s[11] = following[3] - target[3]
         elseif env.zero_next_next
             s[10] = 0.0
             s[11] = 0.0
@@ -116,9 +116,9 @@ function observe!(env::RolloutEnv)
             s[15 + i] = target[i] - x[i]
         end
         if cp <= env.num_waypoints
-            next = env.waypoints[cp + 1]
+            following = env.waypoints[cp + 1]
             for i in 1:3
-                s[18 + i] = next[i] - target[i]
+                s[18 + i] = following[i] - target[i]
             end
         elseif env.zero_next_next
             s[19:21] .= 0.0

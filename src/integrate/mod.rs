@@ -11,22 +11,15 @@ use crate::Vec3;
 /// Standard gravity of the original code, `g_W = (0, 0, −9.81)` m/s² (z up).
 pub const GRAVITY_W: Vec3 = Vec3::new(0.0, 0.0, -9.81);
 
-/// Julia's `sign`: −1, 0 or +1 (and ±0 for ±0), unlike `f64::signum` which maps 0 to 1.
-pub fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        x
-    }
-}
-
 /// Quadratic rotation damping `τ_damp = sign(ω) ∘ ω² ∘ D` (elementwise).
+///
+/// Computed as `(ω ∘ |ω|) ∘ D`, which is the same f64 for every input (including ±0 and NaN):
+/// `sign(ω)·(ω·ω)` and `ω·|ω|` round the same exact product.
+#[inline]
 pub fn rotation_damping_torque(omega_b: &Vec3, d: &Vec3) -> Vec3 {
     Vec3::new(
-        sign(omega_b.x) * (omega_b.x * omega_b.x) * d.x,
-        sign(omega_b.y) * (omega_b.y * omega_b.y) * d.y,
-        sign(omega_b.z) * (omega_b.z * omega_b.z) * d.z,
+        omega_b.x * omega_b.x.abs() * d.x,
+        omega_b.y * omega_b.y.abs() * d.y,
+        omega_b.z * omega_b.z.abs() * d.z,
     )
 }

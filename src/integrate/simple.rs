@@ -4,7 +4,7 @@
 use super::{rotation_damping_torque, GRAVITY_W};
 use crate::model::Wrench;
 use crate::params::Body;
-use crate::rotation::{orthonormalize, skew};
+use crate::rotation::orthonormalize;
 use crate::{Mat3, Vec3};
 
 /// State of a rigid body with a rotation-matrix attitude.
@@ -103,9 +103,8 @@ pub fn rigid_body_simple(
     let mut r_w1 = if n == 0.0 {
         s.r_w
     } else {
-        let sk = skew(&big_omega_w);
-        let exp_map = Mat3::identity() + sk * (n.sin() / n) + (sk * sk) * ((1.0 - n.cos()) / (n * n));
-        exp_map * s.r_w
+        let (sin_n, cos_n) = n.sin_cos();
+        rodrigues(&big_omega_w, sin_n / n, (1.0 - cos_n) / (n * n)) * s.r_w
     };
     if opt.orthonormalize {
         r_w1 = orthonormalize(&r_w1);
@@ -117,4 +116,34 @@ pub fn rigid_body_simple(
         omega_b: omega1,
         t: s.t + dt,
     }
+}
+
+/// `I + S·a + S²·b` with `S = [w]×`, written out entry by entry. Every entry sums the same
+/// non-zero products in the same order as the full 3×3 products `S·S` (row · column, left to
+/// right) and `I + S·a + S²·b` would, so the f64 result is identical; only the multiplications
+/// by the structural zeros of `S` are skipped.
+#[inline]
+fn rodrigues(w: &Vec3, a: f64, b: f64) -> Mat3 {
+    let (x, y, z) = (w.x, w.y, w.z);
+    // S = [0 −z y; z 0 −x; −y x 0]; S² row i · column j, skipping the zero terms.
+    let s00 = -z * z - y * y;
+    let s01 = y * x;
+    let s02 = z * x;
+    let s10 = x * y;
+    let s11 = -z * z - x * x;
+    let s12 = z * y;
+    let s20 = x * z;
+    let s21 = y * z;
+    let s22 = -y * y - x * x;
+    Mat3::new(
+        1.0 + s00 * b,
+        -z * a + s01 * b,
+        y * a + s02 * b,
+        z * a + s10 * b,
+        1.0 + s11 * b,
+        -x * a + s12 * b,
+        -y * a + s20 * b,
+        x * a + s21 * b,
+        1.0 + s22 * b,
+    )
 }

@@ -16,7 +16,8 @@ pub fn mc_model(v_b: &Vec3, pwm: &[f64; 4], p: &McParams) -> Wrench {
     let a1 = (pwm[0] - p.f_shift) * p.f_scale;
     let a2 = (pwm[1] - p.f_shift) * p.f_scale;
     let a3 = (pwm[2] - p.delta_r_shift) * p.delta_scale;
-    let a4 = (pwm[3] - p.delta_l_shift) * (-1.0) * p.delta_scale;
+    // `(p4 − shift)·(−1)·δ_scale`: negation is exact, so this is the same f64 as the original.
+    let a4 = -(pwm[3] - p.delta_l_shift) * p.delta_scale;
     // The original names a2/a1 "airspeed over the left/right flap"; they are the rotor forces.
     let (flow_l, flow_r) = (a2, a1);
     let torque_pitch = p.c_pitch * (a4 * flow_l + a3 * flow_r);

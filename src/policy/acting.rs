@@ -131,7 +131,10 @@ impl Acting {
         let (od, na) = (self.obs_dim, self.action_dim);
         match obs_norm {
             Some(s) => s.normalize(&obs[..n * od], n, &mut self.x),
-            None => self.x[..n * od].iter_mut().zip(obs).for_each(|(x, &o)| *x = o as f32),
+            None => self.x[..n * od]
+                .iter_mut()
+                .zip(obs)
+                .for_each(|(x, &o)| *x = o as f32),
         }
         net.actor().forward(&net.params, &self.x, n, &mut self.ws);
         let out = self.ws.output(n);
@@ -142,7 +145,11 @@ impl Acting {
             let (mu, ls) = net.dist_row(out, i);
             let u = &mut self.raw[i * na..(i + 1) * na];
             for d in 0..na {
-                u[d] = if deterministic { mu[d] } else { mu[d] + ls[d].exp() * self.normals[i * na + d] as f32 };
+                u[d] = if deterministic {
+                    mu[d]
+                } else {
+                    mu[d] + ls[d].exp() * self.normals[i * na + d] as f32
+                };
             }
             self.logp[i] = log_prob(mu, ls, u);
         }
@@ -181,7 +188,12 @@ impl Policy {
     /// Wrap networks for acting.
     pub fn new(net: ActorCritic<f32>, obs_norm: Option<RunningMeanStd>, squash: ActionSquash) -> Self {
         let acting = Acting::new(&net, 8);
-        Policy { net, obs_norm, squash, acting }
+        Policy {
+            net,
+            obs_norm,
+            squash,
+            acting,
+        }
     }
 
     /// Observation length.
@@ -196,28 +208,55 @@ impl Policy {
 
     /// Actions for `n` observations (row-major); `deterministic` uses the mean `μ`, otherwise
     /// the Gaussian is sampled with `rng` (the original evaluates stochastically).
-    pub fn act<R: Rng + ?Sized>(&mut self, obs: &[f64], n: usize, deterministic: bool, rng: &mut R, actions: &mut [f64]) {
-        self.acting.act(&self.net, self.obs_norm.as_ref(), &self.squash, obs, n, deterministic, rng, actions);
+    pub fn act<R: Rng + ?Sized>(
+        &mut self,
+        obs: &[f64],
+        n: usize,
+        deterministic: bool,
+        rng: &mut R,
+        actions: &mut [f64],
+    ) {
+        self.acting.act(
+            &self.net,
+            self.obs_norm.as_ref(),
+            &self.squash,
+            obs,
+            n,
+            deterministic,
+            rng,
+            actions,
+        );
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::policy::{ActorCriticSpec, Activation, LogStdMode};
+    use crate::policy::{Activation, ActorCriticSpec, LogStdMode};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
     #[test]
     fn squashes() {
-        let c = ActionSquash::Clip { low: vec![0.0, -1.0], high: vec![1.0, 1.0] };
+        let c = ActionSquash::Clip {
+            low: vec![0.0, -1.0],
+            high: vec![1.0, 1.0],
+        };
         let mut a = [0.0; 4];
         c.apply(&[2.0, -3.0, 0.5, 0.25], 2, &mut a);
         assert_eq!(a, [1.0, -1.0, 0.5, 0.25]);
-        let t = ActionSquash::Tanh { low: vec![0.0], high: vec![3.0] };
+        let t = ActionSquash::Tanh {
+            low: vec![0.0],
+            high: vec![3.0],
+        };
         t.apply(&[0.0, 100.0], 1, &mut a[..2]);
         assert_eq!(&a[..2], &[1.5, 3.0]);
-        assert!(ActionSquash::Clip { low: vec![0.0], high: vec![0.0] }.validate(1).is_err());
+        assert!(ActionSquash::Clip {
+            low: vec![0.0],
+            high: vec![0.0]
+        }
+        .validate(1)
+        .is_err());
         assert!(c.validate(3).unwrap_err().to_string().contains("need exactly 3"));
     }
 

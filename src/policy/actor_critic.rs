@@ -126,31 +126,70 @@ impl<T: Real> ActorCritic<T> {
                     shape: vec![l.out_dim, l.in_dim],
                     offset: l.weight,
                 });
-                tensors.push(TensorInfo { name: format!("actor.trunk.{i}.bias"), shape: vec![l.out_dim], offset: l.bias });
+                tensors.push(TensorInfo {
+                    name: format!("actor.trunk.{i}.bias"),
+                    shape: vec![l.out_dim],
+                    offset: l.bias,
+                });
             } else {
                 // Fused head: rows 0..na are μ, rows na..2na are logσ; same for the bias.
-                tensors.push(TensorInfo { name: "actor.mu.weight".into(), shape: vec![na, l.in_dim], offset: l.weight });
-                tensors.push(TensorInfo { name: "actor.mu.bias".into(), shape: vec![na], offset: l.bias });
+                tensors.push(TensorInfo {
+                    name: "actor.mu.weight".into(),
+                    shape: vec![na, l.in_dim],
+                    offset: l.weight,
+                });
+                tensors.push(TensorInfo {
+                    name: "actor.mu.bias".into(),
+                    shape: vec![na],
+                    offset: l.bias,
+                });
                 if spec.log_std == LogStdMode::StateDependent {
                     tensors.push(TensorInfo {
                         name: "actor.log_std.weight".into(),
                         shape: vec![na, l.in_dim],
                         offset: l.weight + na * l.in_dim,
                     });
-                    tensors.push(TensorInfo { name: "actor.log_std.bias".into(), shape: vec![na], offset: l.bias + na });
+                    tensors.push(TensorInfo {
+                        name: "actor.log_std.bias".into(),
+                        shape: vec![na],
+                        offset: l.bias + na,
+                    });
                 }
             }
         }
         if let Some(o) = log_std_offset {
-            tensors.push(TensorInfo { name: "actor.log_std".into(), shape: vec![na], offset: o });
+            tensors.push(TensorInfo {
+                name: "actor.log_std".into(),
+                shape: vec![na],
+                offset: o,
+            });
         }
         for (i, l) in critic.layers().iter().enumerate() {
-            let stem = if i < k { format!("critic.trunk.{i}") } else { "critic.out".to_string() };
-            tensors.push(TensorInfo { name: format!("{stem}.weight"), shape: vec![l.out_dim, l.in_dim], offset: l.weight });
-            tensors.push(TensorInfo { name: format!("{stem}.bias"), shape: vec![l.out_dim], offset: l.bias });
+            let stem = if i < k {
+                format!("critic.trunk.{i}")
+            } else {
+                "critic.out".to_string()
+            };
+            tensors.push(TensorInfo {
+                name: format!("{stem}.weight"),
+                shape: vec![l.out_dim, l.in_dim],
+                offset: l.weight,
+            });
+            tensors.push(TensorInfo {
+                name: format!("{stem}.bias"),
+                shape: vec![l.out_dim],
+                offset: l.bias,
+            });
         }
         debug_assert_eq!(tensors.iter().map(TensorInfo::len).sum::<usize>(), n);
-        Ok(ActorCritic { spec: spec.clone(), actor, critic, log_std_offset, tensors, params: vec![T::zero(); n] })
+        Ok(ActorCritic {
+            spec: spec.clone(),
+            actor,
+            critic,
+            log_std_offset,
+            tensors,
+            params: vec![T::zero(); n],
+        })
     }
 
     /// Freshly initialised networks: Glorot-uniform weights, zero biases (spec §7.1; actor first,
@@ -254,7 +293,11 @@ mod tests {
         // critic: 5632 + 65792 + 257 = 71681.
         let ac = ActorCritic::<f32>::new(&spec_3d(), &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
         assert_eq!(ac.num_params(), 73_480 + 71_681);
-        let names: Vec<_> = ac.tensors().iter().map(|t| (t.name.as_str(), t.shape.clone())).collect();
+        let names: Vec<_> = ac
+            .tensors()
+            .iter()
+            .map(|t| (t.name.as_str(), t.shape.clone()))
+            .collect();
         assert_eq!(names[0], ("actor.trunk.0.weight", vec![256, 21]));
         assert_eq!(names[4], ("actor.mu.weight", vec![4, 256]));
         assert_eq!(names[6], ("actor.log_std.weight", vec![4, 256]));

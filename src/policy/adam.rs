@@ -38,12 +38,24 @@ pub struct Adam<T> {
 impl<T: Real> Adam<T> {
     /// Fresh state (zero moments) for `n` parameters.
     pub fn new(n: usize, lr: f64, beta1: f64, beta2: f64, eps: f64) -> Self {
-        Adam { lr, beta1, beta2, eps, m: vec![T::zero(); n], v: vec![T::zero(); n], beta_pow: [beta1, beta2], steps: 0 }
+        Adam {
+            lr,
+            beta1,
+            beta2,
+            eps,
+            m: vec![T::zero(); n],
+            v: vec![T::zero(); n],
+            beta_pow: [beta1, beta2],
+            steps: 0,
+        }
     }
 
     /// One step `x ← x − Δ(g)` (module docs).
     pub fn step(&mut self, params: &mut [T], grads: &[T]) {
-        assert!(params.len() == self.m.len() && grads.len() == self.m.len(), "ADAM: length mismatch");
+        assert!(
+            params.len() == self.m.len() && grads.len() == self.m.len(),
+            "ADAM: length mismatch"
+        );
         let (b1, b2, eps, lr) = (self.beta1, self.beta2, self.eps, self.lr);
         let (c1, c2) = (1.0 - self.beta_pow[0], 1.0 - self.beta_pow[1]);
         for (((x, m), v), &g) in params.iter_mut().zip(&mut self.m).zip(&mut self.v).zip(grads) {
@@ -75,7 +87,7 @@ mod tests {
         // m̂ = −0.055/0.19, v̂ = 0.00124975/0.001999, Δ = m̂/(√v̂ + ε)·0.1.
         adam.step(&mut x, &[-1.0]);
         let mh = -0.055 / (1.0 - 0.81);
-        let vh = 0.001_249_75 / (1.0 - 0.998_001);
+        let vh: f64 = 0.001_249_75 / (1.0 - 0.998_001);
         let x2 = 1.0 - 0.1 / (1.0 + 2e-8) - mh / (vh.sqrt() + 1e-8) * 0.1;
         assert!((x[0] - x2).abs() < 1e-12, "{} vs {x2}", x[0]);
         assert_eq!(adam.steps, 2);

@@ -64,7 +64,14 @@ pub fn entropy_rlzoo<T: Real>(log_std: &[T]) -> f64 {
 }
 
 /// Add `g · ∂ log π/∂(μ, logσ)` into `d_mu`, `d_log_std`.
-pub fn log_prob_grad_acc<T: Real>(mu: &[T], log_std: &[T], a: &[T], g: T, d_mu: &mut [T], d_log_std: &mut [T]) {
+pub fn log_prob_grad_acc<T: Real>(
+    mu: &[T],
+    log_std: &[T],
+    a: &[T],
+    g: T,
+    d_mu: &mut [T],
+    d_log_std: &mut [T],
+) {
     for d in 0..mu.len() {
         let inv_sigma = (-log_std[d]).exp();
         let z = (a[d] - mu[d]) * inv_sigma;

@@ -29,7 +29,7 @@ pub enum Activation {
 impl Activation {
     fn apply<T: Real>(self, y: &mut [T]) {
         match self {
-            Activation::Tanh => y.iter_mut().for_each(|v| *v = v.tanh()),
+            Activation::Tanh => T::tanh_inplace(y),
             Activation::Relu => y.iter_mut().for_each(|v| *v = v.max(T::zero())),
             Activation::Identity => {}
         }
@@ -38,7 +38,7 @@ impl Activation {
     /// `d ← d ⊙ σ'(z)` written with the layer output `y = σ(z)`.
     fn backprop<T: Real>(self, y: &[T], d: &mut [T]) {
         match self {
-            Activation::Tanh => d.iter_mut().zip(y).for_each(|(d, &y)| *d = *d * (T::one() - y * y)),
+            Activation::Tanh => T::tanh_backprop(y, d),
             Activation::Relu => d.iter_mut().zip(y).for_each(|(d, &y)| {
                 if y <= T::zero() {
                     *d = T::zero()
@@ -74,7 +74,10 @@ impl Mlp {
     /// Layers `sizes[0] → sizes[1] → … → sizes[L]`, every layer but the last with `hidden`,
     /// the last with `output`; parameters laid out from `offset` on.
     pub fn new(sizes: &[usize], hidden: Activation, output: Activation, offset: usize) -> Mlp {
-        assert!(sizes.len() >= 2, "an MLP needs at least an input and an output size");
+        assert!(
+            sizes.len() >= 2,
+            "an MLP needs at least an input and an output size"
+        );
         let mut off = offset;
         let mut layers = Vec::with_capacity(sizes.len() - 1);
         for (l, w) in sizes.windows(2).enumerate() {
@@ -82,7 +85,13 @@ impl Mlp {
             let weight = off;
             let bias = weight + w[0] * w[1];
             off = bias + w[1];
-            layers.push(Layer { in_dim: w[0], out_dim: w[1], activation, weight, bias });
+            layers.push(Layer {
+                in_dim: w[0],
+                out_dim: w[1],
+                activation,
+                weight,
+                bias,
+            });
         }
         Mlp { layers }
     }
@@ -104,7 +113,11 @@ impl Mlp {
 
     /// Widest layer output (sizes the workspaces).
     pub fn max_width(&self) -> usize {
-        self.layers.iter().map(|l| l.out_dim.max(l.in_dim)).max().unwrap_or(0)
+        self.layers
+            .iter()
+            .map(|l| l.out_dim.max(l.in_dim))
+            .max()
+            .unwrap_or(0)
     }
 
     /// One past the last parameter index used.
@@ -125,21 +138,28 @@ impl Mlp {
                     params[l.weight + o * l.in_dim + i] = T::of(((u - 0.5) * scale) as f64);
                 }
             }
-            params[l.bias..l.bias + l.out_dim].iter_mut().for_each(|b| *b = T::zero());
+            params[l.bias..l.bias + l.out_dim]
+                .iter_mut()
+                .for_each(|b| *b = T::zero());
         }
     }
 
     /// Forward pass of `batch` rows of `x [batch × in]`; the layer outputs stay in `ws`
     /// (read the result with [`MlpWorkspace::output`]).
     pub fn forward<T: Real>(&self, params: &[T], x: &[T], batch: usize, ws: &mut MlpWorkspace<T>) {
-        assert!(batch <= ws.max_batch, "batch {batch} exceeds the workspace ({})", ws.max_batch);
+        assert!(
+            batch <= ws.max_batch,
+            "batch {batch} exceeds the workspace ({})",
+            ws.max_batch
+        );
         assert!(x.len() >= batch * self.in_dim(), "input too short");
         for (l, layer) in self.layers.iter().enumerate() {
             let (done, rest) = ws.outs.split_at_mut(l);
             let input: &[T] = if l == 0 { x } else { &done[l - 1] };
             let y = &mut rest[0][..batch * layer.out_dim];
             let b = &params[layer.bias..layer.bias + layer.out_dim];
-            y.chunks_exact_mut(layer.out_dim).for_each(|row| row.copy_from_slice(b));
+            y.chunks_exact_mut(layer.out_dim)
+                .for_each(|row| row.copy_from_slice(b));
             let w = &params[layer.weight..layer.weight + layer.out_dim * layer.in_dim];
             gemm_abt(batch, layer.in_dim, layer.out_dim, input, w, T::one(), y);
             layer.activation.apply(y);
@@ -149,11 +169,20 @@ impl Mlp {
     /// Backward pass after [`Mlp::forward`] on the same `x` and `batch`: reads `∂L/∂Y_L` from
     /// [`MlpWorkspace::output_grad_mut`] and **adds** `∂L/∂θ` into `grads` (same layout as
     /// `params`). The workspace's gradient buffers are overwritten.
-    pub fn backward<T: Real>(&self, params: &[T], x: &[T], batch: usize, ws: &mut MlpWorkspace<T>, grads: &mut [T]) {
+    pub fn backward<T: Real>(
+        &self,
+        params: &[T],
+        x: &[T],
+        batch: usize,
+        ws: &mut MlpWorkspace<T>,
+        grads: &mut [T],
+    ) {
         for (l, layer) in self.layers.iter().enumerate().rev() {
             let (lo, hi) = ws.deltas.split_at_mut(l);
             let dz = &mut hi[0][..batch * layer.out_dim];
-            layer.activation.backprop(&ws.outs[l][..batch * layer.out_dim], dz);
+            layer
+                .activation
+                .backprop(&ws.outs[l][..batch * layer.out_dim], dz);
             let input: &[T] = if l == 0 { x } else { &ws.outs[l - 1] };
             let gw = &mut grads[layer.weight..layer.weight + layer.out_dim * layer.in_dim];
             gemm_atb(layer.out_dim, batch, layer.in_dim, dz, input, T::one(), gw);
@@ -181,8 +210,16 @@ pub struct MlpWorkspace<T> {
 impl<T: Real> MlpWorkspace<T> {
     /// Buffers for `mlp` and up to `max_batch` rows.
     pub fn new(mlp: &Mlp, max_batch: usize) -> Self {
-        let outs: Vec<Vec<T>> = mlp.layers.iter().map(|l| vec![T::zero(); max_batch * l.out_dim]).collect();
-        MlpWorkspace { deltas: outs.clone(), outs, max_batch }
+        let outs: Vec<Vec<T>> = mlp
+            .layers
+            .iter()
+            .map(|l| vec![T::zero(); max_batch * l.out_dim])
+            .collect();
+        MlpWorkspace {
+            deltas: outs.clone(),
+            outs,
+            max_batch,
+        }
     }
 
     /// Largest batch these buffers hold.
@@ -220,13 +257,18 @@ mod tests {
     /// L = Σ c ⊙ Y over a 3-layer net with every activation; ∂L/∂θ by central differences.
     #[test]
     fn backward_matches_central_differences_in_f64() {
-        for (hidden, output) in [(Activation::Tanh, Activation::Identity), (Activation::Relu, Activation::Tanh)] {
+        for (hidden, output) in [
+            (Activation::Tanh, Activation::Identity),
+            (Activation::Relu, Activation::Tanh),
+        ] {
             let mlp = Mlp::new(&[3, 5, 4, 2], hidden, output, 0);
             let mut rng = ChaCha8Rng::seed_from_u64(7);
             let mut p = vec![0.0f64; mlp.end()];
             mlp.init_glorot(&mut p, &mut rng);
             // Non-zero biases so ReLU kinks are not hit at exactly zero.
-            p.iter_mut().enumerate().for_each(|(i, v)| *v += 0.05 * ((i as f64) * 1.3).sin());
+            p.iter_mut()
+                .enumerate()
+                .for_each(|(i, v)| *v += 0.05 * ((i as f64) * 1.3).sin());
             let batch = 4;
             let x: Vec<f64> = (0..batch * 3).map(|i| ((i as f64) * 0.7).cos()).collect();
             let c: Vec<f64> = (0..batch * 2).map(|i| 1.0 + 0.1 * i as f64).collect();
@@ -247,7 +289,11 @@ mod tests {
                 q[j] -= 2.0 * h;
                 let lm = loss(&q, &mut ws);
                 let fd = (lp - lm) / (2.0 * h);
-                assert!((fd - g[j]).abs() < 1e-7 * (1.0 + fd.abs()), "param {j}: fd {fd} vs {}", g[j]);
+                assert!(
+                    (fd - g[j]).abs() < 1e-7 * (1.0 + fd.abs()),
+                    "param {j}: fd {fd} vs {}",
+                    g[j]
+                );
             }
         }
     }
@@ -259,7 +305,10 @@ mod tests {
         let l = mlp.layers();
         assert_eq!((l[0].weight, l[0].bias), (10, 10 + 21 * 256));
         assert_eq!(l[1].weight, 10 + 21 * 256 + 256);
-        assert_eq!(mlp.end(), 10 + (21 * 256 + 256) + (256 * 256 + 256) + (256 * 8 + 8));
+        assert_eq!(
+            mlp.end(),
+            10 + (21 * 256 + 256) + (256 * 256 + 256) + (256 * 8 + 8)
+        );
         let mut p = vec![1.0f32; mlp.end()];
         mlp.init_glorot(&mut p, &mut ChaCha8Rng::seed_from_u64(1));
         // |W| ≤ √(6/(21+256)) = 0.14718 for the first layer; mean of U(−a,a) ≈ 0 (5376 draws:
@@ -270,7 +319,10 @@ mod tests {
         assert!(w0.iter().map(|w| w.abs()).fold(0.0, f32::max) > 0.95 * a);
         assert!((w0.iter().sum::<f32>() / w0.len() as f32).abs() < 0.006);
         assert!(p[l[0].bias..l[1].weight].iter().all(|&b| b == 0.0));
-        assert!(p[..10].iter().all(|&v| v == 1.0), "params before the offset untouched");
+        assert!(
+            p[..10].iter().all(|&v| v == 1.0),
+            "params before the offset untouched"
+        );
     }
 
     #[test]
@@ -284,5 +336,73 @@ mod tests {
         mlp.forward(&p, &[0.3, -0.4], 1, &mut ws);
         let expected = 2.0 * (-0.4f64).tanh() - 3.0 * (-0.7f64).tanh() + 0.5;
         assert!((ws.output(1)[0] - expected).abs() < 1e-15);
+    }
+}
+
+#[cfg(test)]
+mod speed_probe {
+    use super::*;
+    use rand::SeedableRng;
+    #[test]
+    #[ignore]
+    fn probe() {
+        let mlp = Mlp::new(&[21, 256, 256, 8], Activation::Tanh, Activation::Identity, 0);
+        let mut p = vec![0.0f32; mlp.end()];
+        mlp.init_glorot(&mut p, &mut rand_chacha::ChaCha8Rng::seed_from_u64(1));
+        for (m, k, n) in [
+            (1024usize, 256usize, 256usize),
+            (8, 256, 256),
+            (16, 256, 256),
+            (64, 256, 256),
+            (256, 1024, 256),
+        ] {
+            let a = vec![0.1f32; m * k];
+            let b = vec![0.2f32; n * k];
+            let mut c = vec![0.0f32; m * n];
+            let reps = 2_000_000_000 / (m * k * n);
+            let t = std::time::Instant::now();
+            for _ in 0..reps {
+                gemm_abt(m, k, n, &a, &b, 0.0, &mut c);
+            }
+            let dt = t.elapsed().as_secs_f64() / reps as f64;
+            println!(
+                "gemm {m}x{k}x{n}: {:.1} us {:.1} GFLOP/s",
+                dt * 1e6,
+                2.0 * (m * k * n) as f64 / dt / 1e9
+            );
+        }
+        let mut y = vec![0.3f32; 1 << 20];
+        let t = std::time::Instant::now();
+        <f32 as Real>::tanh_inplace(&mut y);
+        println!(
+            "tanh: {:.2} ns/elem",
+            t.elapsed().as_secs_f64() * 1e9 / (1 << 20) as f64
+        );
+        for batch in [8usize, 1024, 2048] {
+            let x = vec![0.1f32; batch * 21];
+            let mut ws = MlpWorkspace::new(&mlp, batch);
+            let mut g = vec![0.0f32; p.len()];
+            let reps = (200_000 / batch).max(5);
+            let t = std::time::Instant::now();
+            for _ in 0..reps {
+                mlp.forward(&p, &x, batch, &mut ws);
+            }
+            let f = t.elapsed().as_secs_f64() / reps as f64;
+            let t = std::time::Instant::now();
+            for _ in 0..reps {
+                mlp.forward(&p, &x, batch, &mut ws);
+                ws.output_grad_mut(batch).iter_mut().for_each(|v| *v = 0.01);
+                mlp.backward(&p, &x, batch, &mut ws, &mut g);
+            }
+            let fb = t.elapsed().as_secs_f64() / reps as f64;
+            let macs = (21 * 256 + 256 * 256 + 256 * 8) as f64 * batch as f64;
+            println!(
+                "batch {batch}: fwd {:.1} us ({:.1} GFLOP/s), fwd+bwd {:.1} us ({:.1} GFLOP/s)",
+                f * 1e6,
+                2.0 * macs / f / 1e9,
+                fb * 1e6,
+                2.0 * macs * 2.9 / fb / 1e9
+            );
+        }
     }
 }

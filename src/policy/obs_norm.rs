@@ -26,7 +26,11 @@ pub struct RunningMeanStd {
 impl RunningMeanStd {
     /// Fresh statistics for `dim` dimensions.
     pub fn new(dim: usize) -> Self {
-        RunningMeanStd { mean: vec![0.0; dim], var: vec![1.0; dim], count: 1e-4 }
+        RunningMeanStd {
+            mean: vec![0.0; dim],
+            var: vec![1.0; dim],
+            count: 1e-4,
+        }
     }
 
     /// Dimension.

@@ -40,6 +40,18 @@ pub trait Real:
         csc: isize,
     );
 
+    /// `y ← tanh(y)` element-wise (see [`tanh_f32`] for the `f32` version).
+    fn tanh_inplace(y: &mut [Self]) {
+        y.iter_mut().for_each(|v| *v = v.tanh());
+    }
+
+    /// `d ← d ⊙ (1 − y²)` element-wise (the tanh derivative from its output).
+    fn tanh_backprop(y: &[Self], d: &mut [Self]) {
+        d.iter_mut()
+            .zip(y)
+            .for_each(|(d, &y)| *d = *d * (Self::one() - y * y));
+    }
+
     /// Conversion from `f64` (rounding to nearest for `f32`).
     fn of(x: f64) -> Self;
 
@@ -68,6 +80,26 @@ impl Real for f32 {
     ) {
         // SAFETY: forwarded contract of `gemm_raw`.
         unsafe { matrixmultiply::sgemm(m, k, n, alpha, a, rsa, csa, b, rsb, csb, beta, c, rsc, csc) }
+    }
+
+    fn tanh_inplace(y: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked above).
+            unsafe { avx2::tanh_inplace(y) };
+            return;
+        }
+        y.iter_mut().for_each(|v| *v = tanh_f32(*v));
+    }
+
+    fn tanh_backprop(y: &[f32], d: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked above).
+            unsafe { avx2::tanh_backprop(y, d) };
+            return;
+        }
+        d.iter_mut().zip(y).for_each(|(d, &y)| *d *= 1.0 - y * y);
     }
 
     #[inline]
@@ -115,9 +147,57 @@ impl Real for f64 {
     }
 }
 
+/// `tanh` in f32 as a rational function, `tanh x ≈ x·P(x²)/Q(x²)` on `x` clamped to `[−9, 9]`
+/// (outside it `tanh` rounds to ±1 in f32), with the degree-13/6 minimax coefficients used by
+/// Eigen and TensorFlow. Plain multiplies and adds only (no FMA contraction), so the scalar and
+/// the AVX2 loop give identical bits; absolute error < 1e-6 (tested). NaN stays NaN.
+/// libm's `tanhf` costs ~7 ns per call and does not vectorise; this is ~0.3 ns in the AVX2 loop,
+/// which matters because one PPO update evaluates ~40 million of them.
+#[inline(always)]
+pub fn tanh_f32(x: f32) -> f32 {
+    let x = if x > 9.0 {
+        9.0
+    } else if x < -9.0 {
+        -9.0
+    } else {
+        x
+    };
+    let x2 = x * x;
+    let mut p = x2 * -2.760_768_5e-16 + 2.000_187_9e-13;
+    p = p * x2 + -8.604_671_5e-11;
+    p = p * x2 + 5.122_297e-8;
+    p = p * x2 + 1.485_722_4e-5;
+    p = p * x2 + 6.372_619_3e-4;
+    p = p * x2 + 4.893_524_6e-3;
+    p *= x;
+    let mut q = x2 * 1.198_258_4e-6 + 1.185_347_1e-4;
+    q = q * x2 + 2.268_434_6e-3;
+    q = q * x2 + 4.893_525e-3;
+    p / q
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::tanh_f32;
+
+    /// The scalar loop compiled with AVX2 enabled (8 lanes).
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn tanh_inplace(y: &mut [f32]) {
+        y.iter_mut().for_each(|v| *v = tanh_f32(*v));
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn tanh_backprop(y: &[f32], d: &mut [f32]) {
+        d.iter_mut().zip(y).for_each(|(d, &y)| *d *= 1.0 - y * y);
+    }
+}
+
 /// `C[m×n] ← A[m×k] · B[n×k]ᵀ + β·C` (a dense layer's forward pass `Y = X·Wᵀ`).
 pub fn gemm_abt<T: Real>(m: usize, k: usize, n: usize, a: &[T], b: &[T], beta: T, c: &mut [T]) {
-    assert!(a.len() >= m * k && b.len() >= n * k && c.len() >= m * n, "gemm_abt: slice too short");
+    assert!(
+        a.len() >= m * k && b.len() >= n * k && c.len() >= m * n,
+        "gemm_abt: slice too short"
+    );
     if m == 0 || n == 0 {
         return;
     }
@@ -144,7 +224,10 @@ pub fn gemm_abt<T: Real>(m: usize, k: usize, n: usize, a: &[T], b: &[T], beta: T
 
 /// `C[m×n] ← A[k×m]ᵀ · B[k×n] + β·C` (a weight gradient `dW = dZᵀ·X`).
 pub fn gemm_atb<T: Real>(m: usize, k: usize, n: usize, a: &[T], b: &[T], beta: T, c: &mut [T]) {
-    assert!(a.len() >= k * m && b.len() >= k * n && c.len() >= m * n, "gemm_atb: slice too short");
+    assert!(
+        a.len() >= k * m && b.len() >= k * n && c.len() >= m * n,
+        "gemm_atb: slice too short"
+    );
     if m == 0 || n == 0 {
         return;
     }
@@ -171,7 +254,10 @@ pub fn gemm_atb<T: Real>(m: usize, k: usize, n: usize, a: &[T], b: &[T], beta: T
 
 /// `C[m×n] ← A[m×k] · B[k×n] + β·C` (an input gradient `dX = dZ·W`).
 pub fn gemm_ab<T: Real>(m: usize, k: usize, n: usize, a: &[T], b: &[T], beta: T, c: &mut [T]) {
-    assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n, "gemm_ab: slice too short");
+    assert!(
+        a.len() >= m * k && b.len() >= k * n && c.len() >= m * n,
+        "gemm_ab: slice too short"
+    );
     if m == 0 || n == 0 {
         return;
     }
@@ -201,7 +287,13 @@ mod tests {
     use super::*;
 
     /// Naive triple loop over explicit index formulas, the reference for the strided calls.
-    fn naive(m: usize, k: usize, n: usize, a: impl Fn(usize, usize) -> f64, b: impl Fn(usize, usize) -> f64) -> Vec<f64> {
+    fn naive(
+        m: usize,
+        k: usize,
+        n: usize,
+        a: impl Fn(usize, usize) -> f64,
+        b: impl Fn(usize, usize) -> f64,
+    ) -> Vec<f64> {
         let mut c = vec![0.0; m * n];
         for i in 0..m {
             for j in 0..n {
@@ -209,6 +301,23 @@ mod tests {
             }
         }
         c
+    }
+
+    #[test]
+    fn fast_tanh_is_accurate_and_odd() {
+        // Every 1e-4 step on [−12, 12] against f64 tanh; the vector path against the scalar one.
+        let xs: Vec<f32> = (-120_000..=120_000).map(|i| i as f32 * 1e-4).collect();
+        let mut v = xs.clone();
+        <f32 as Real>::tanh_inplace(&mut v);
+        let mut worst = 0.0f64;
+        for (&x, &y) in xs.iter().zip(&v) {
+            assert_eq!(y, tanh_f32(x));
+            assert_eq!(tanh_f32(-x), -y);
+            worst = worst.max((y as f64 - (x as f64).tanh()).abs());
+        }
+        assert!(worst < 1e-6, "max abs error {worst}");
+        assert!(tanh_f32(f32::NAN).is_nan());
+        assert_eq!(tanh_f32(1e30), tanh_f32(9.0));
     }
 
     #[test]
@@ -227,7 +336,9 @@ mod tests {
         let mut c = vec![1.0; m * n];
         gemm_atb(m, k, n, &at, &bk, 1.0, &mut c);
         let r = naive(m, k, n, |i, l| at[l * m + i], |l, j| bk[l * n + j]);
-        c.iter().zip(&r).for_each(|(x, y)| assert!((x - (y + 1.0)).abs() < 1e-12));
+        c.iter()
+            .zip(&r)
+            .for_each(|(x, y)| assert!((x - (y + 1.0)).abs() < 1e-12));
 
         let mut c = vec![0.0; m * n];
         gemm_ab(m, k, n, &a, &bk, 0.0, &mut c);

@@ -1,0 +1,810 @@
+//! Environment configuration: everything a researcher varies, as one typed struct loadable from
+//! TOML (spec §6). Every field has the faithful default of the chosen environment; a TOML file
+//! names the environment and overrides only what it lists.
+//!
+//! ```toml
+//! env = "quadrotor3d"          # quadrotor3d | vtol2d | office
+//! phase = "fast"               # slow | fast (spec §6.6)
+//! gravity = true               # true = (0, 0, −9.81), false = off, or a vector [gx, gy, gz]
+//! coefficients = "corrected"   # Crazyflie set: corrected | uncorrected (not for vtol2d)
+//! r_tol = 0.5                  # waypoint acceptance radius [m]
+//! num_waypoints = 4            # N, the start point included (≥ 2)
+//! off_path_limit = 5.0         # termination distance from the path [m] (1.0 in the latest notebook)
+//! time_limit_per_waypoint = 3.0
+//! dt = 0.025
+//! next_next_after_last = "keep"  # keep | zero (observation 19–21 / 10–11 after the last waypoint)
+//!
+//! [fast]                       # the phase constants of §6.6
+//! v_max = 30.0
+//!
+//! [waypoints]                  # spatial | planar | planar_forward | horizontal | custom | fixed
+//! generator = "spatial"
+//! z = [0.5, 2.0]               # override one range of the preset: [lo, hi], or a number (constant)
+//!
+//! [initial]
+//! position = [0.0, 0.0, 0.0]   # or "first_waypoint"
+//! ```
+
+use crate::error::{Error, Result};
+use crate::integrate::GRAVITY_W;
+use crate::params::Coefficients;
+use crate::path::{office_track, Increment, WaypointGenerator, OFFICE_TARGETS};
+use crate::{Mat3, Vec3};
+use serde::{Deserialize, Deserializer, Serialize};
+use std::path::Path;
+
+/// Which environment (spec §6.7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+pub enum EnvKind {
+    /// Crazyflie 2.0 racing through random 3D waypoints (`RL_PPO_quadcopter_3D`).
+    #[serde(rename = "quadrotor3d")]
+    #[value(name = "quadrotor3d")]
+    Quadrotor3d,
+    /// ETH tailsitter restricted to the world x–z plane (`RL_2D_elektra_PPO`).
+    #[serde(rename = "vtol2d")]
+    #[value(name = "vtol2d")]
+    Vtol2d,
+    /// The Crazyflie on the fixed nine-waypoint office track (`RL_PPO_quadcopter_3D_office`).
+    #[serde(rename = "office")]
+    #[value(name = "office")]
+    Office,
+}
+
+impl EnvKind {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            EnvKind::Quadrotor3d => "quadrotor3d",
+            EnvKind::Vtol2d => "vtol2d",
+            EnvKind::Office => "office",
+        }
+    }
+
+    /// Whether the Crazyflie flies it (Quadrotor3d dynamics and observation).
+    pub fn is_quadrotor(self) -> bool {
+        !matches!(self, EnvKind::Vtol2d)
+    }
+}
+
+/// Training phase of the reward (spec §6.6: `slow_mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// `slow_mode = true`: speed band [1, 3] m/s, d_max 0.5 m, k_ω 0.01.
+    #[default]
+    Slow,
+    /// `slow_mode = false`: speed band [4, 50] m/s, d_max 1 m, k_ω 0.001, k_p and k_s divided by
+    /// `norm_way` once more.
+    Fast,
+}
+
+/// The phase constants of the reward scale `s` and the body-rate penalty (spec §6.6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseParams {
+    /// Speed below which `s_vmin = 10^(‖v‖ − v_min)` scales the reward down [m/s].
+    pub v_min: f64,
+    /// Speed above which `s_vmax = 10^(v_max − ‖v‖)` scales it down; also in `k_s = s·2·v_max·Δt/L` [m/s].
+    pub v_max: f64,
+    /// Path distance above which `s_gd = exp(−e + d_max)` scales it down [m].
+    pub d_max: f64,
+    /// Weight k_ω of the body-rate penalty.
+    pub k_omega: f64,
+}
+
+impl PhaseParams {
+    /// Slow phase: v_min 1.0, v_max 3.0, d_max 0.5, k_ω 0.01.
+    pub const SLOW: PhaseParams = PhaseParams {
+        v_min: 1.0,
+        v_max: 3.0,
+        d_max: 0.5,
+        k_omega: 0.01,
+    };
+    /// Fast phase: v_min 4.0, v_max 50.0, d_max 1.0, k_ω 0.001.
+    pub const FAST: PhaseParams = PhaseParams {
+        v_min: 4.0,
+        v_max: 50.0,
+        d_max: 1.0,
+        k_omega: 0.001,
+    };
+
+    fn validate(&self, field: &str) -> Result<()> {
+        for (name, v) in [
+            ("v_min", self.v_min),
+            ("v_max", self.v_max),
+            ("d_max", self.d_max),
+            ("k_omega", self.k_omega),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::invalid(
+                    format!("{field}.{name}"),
+                    v,
+                    "must be a finite number >= 0",
+                ));
+            }
+        }
+        if self.v_max <= 0.0 {
+            return Err(Error::invalid(format!("{field}.v_max"), self.v_max, "must be > 0"));
+        }
+        if self.v_min > self.v_max {
+            return Err(Error::invalid(
+                format!("{field}.v_min"),
+                self.v_min,
+                format!("must be <= {field}.v_max = {}", self.v_max),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What the observation entries 19–21 (3D) / 10–11 (2D), "next waypoint → the one after",
+/// hold once the last waypoint has been reached (spec §6.3, §10 item 11).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NextNextAfterLast {
+    /// Keep their previous values (the .jl scripts update the vector in place).
+    #[default]
+    Keep,
+    /// Set them to 0 (the latest 3D notebook rebuilds the vector every step).
+    Zero,
+}
+
+/// Named waypoint sources (spec §5.3, §6.7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GeneratorKind {
+    /// `generate_trajectory` 3D: increments (U(−3,3), U(−3,3), U(0.5,3)).
+    Spatial,
+    /// `generate_trajectory_2D`: increments (U(−7,7), 0, U(1.5,7)), y = 0 (the 2D default).
+    Planar,
+    /// Utils 15bd1f0 2D `generate_trajectory`: increments U(1.5,7) in x and z, y = 0.
+    PlanarForward,
+    /// `generate_straight_trajectory` (office-like, horizontal): start (11, 3, 0.4),
+    /// increments (U(−8,0), U(−4,4), 0).
+    Horizontal,
+    /// No preset: `start`, `x`, `y`, `z` and `flatten_y` must all be given.
+    Custom,
+    /// A fixed list `points` of N + 1 points (the office track is one).
+    Fixed,
+}
+
+/// One coordinate increment of a generator: `[lo, hi]` (uniform) or a number (constant).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum RangeSpec {
+    /// `w_i = w_{i−1} + U(lo, hi)`.
+    Uniform([f64; 2]),
+    /// `w_i = w_{i−1} + c`.
+    Constant(f64),
+}
+
+impl From<RangeSpec> for Increment {
+    fn from(r: RangeSpec) -> Increment {
+        match r {
+            RangeSpec::Uniform([lo, hi]) => Increment::Uniform { lo, hi },
+            RangeSpec::Constant(c) => Increment::Constant(c),
+        }
+    }
+}
+
+impl From<Increment> for RangeSpec {
+    fn from(i: Increment) -> RangeSpec {
+        match i {
+            Increment::Uniform { lo, hi } => RangeSpec::Uniform([lo, hi]),
+            Increment::Constant(c) => RangeSpec::Constant(c),
+        }
+    }
+}
+
+/// Where the waypoints of each episode come from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointConfig {
+    /// The preset (or `custom` / `fixed`).
+    pub generator: GeneratorKind,
+    /// Override of the first point (generators only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<[f64; 3]>,
+    /// Override of the x increment.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<RangeSpec>,
+    /// Override of the y increment.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<RangeSpec>,
+    /// Override of the z increment.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z: Option<RangeSpec>,
+    /// Override of "set y = 0 after drawing".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flatten_y: Option<bool>,
+    /// The N + 1 points of `generator = "fixed"` (the last one is the dummy point).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<Vec<[f64; 3]>>,
+}
+
+impl WaypointConfig {
+    /// A preset generator without overrides.
+    pub fn preset(generator: GeneratorKind) -> Self {
+        WaypointConfig {
+            generator,
+            start: None,
+            x: None,
+            y: None,
+            z: None,
+            flatten_y: None,
+            points: None,
+        }
+    }
+
+    /// A fixed list of N + 1 points.
+    pub fn fixed(points: &[Vec3]) -> Self {
+        WaypointConfig {
+            points: Some(points.iter().map(|p| [p.x, p.y, p.z]).collect()),
+            ..Self::preset(GeneratorKind::Fixed)
+        }
+    }
+
+    /// The resolved source: a generator (preset plus overrides) or the fixed points.
+    pub fn resolve(&self) -> Result<WaypointSource> {
+        let base = match self.generator {
+            GeneratorKind::Spatial => Some(WaypointGenerator::spatial()),
+            GeneratorKind::Planar => Some(WaypointGenerator::planar()),
+            GeneratorKind::PlanarForward => Some(WaypointGenerator::planar_forward()),
+            GeneratorKind::Horizontal => Some(WaypointGenerator::horizontal()),
+            GeneratorKind::Custom => None,
+            GeneratorKind::Fixed => {
+                for (name, given) in [
+                    ("start", self.start.is_some()),
+                    ("x", self.x.is_some()),
+                    ("y", self.y.is_some()),
+                    ("z", self.z.is_some()),
+                    ("flatten_y", self.flatten_y.is_some()),
+                ] {
+                    if given {
+                        return Err(Error::invalid(
+                            format!("waypoints.{name}"),
+                            "given",
+                            "is a generator setting; not allowed with generator = \"fixed\"",
+                        ));
+                    }
+                }
+                let pts = self.points.as_ref().ok_or_else(|| {
+                    Error::invalid(
+                        "waypoints.points",
+                        "missing",
+                        "generator = \"fixed\" needs points = [[x, y, z], ...] (N + 1 points)",
+                    )
+                })?;
+                return Ok(WaypointSource::Fixed(pts.iter().map(|p| Vec3::from(*p)).collect()));
+            }
+        };
+        if self.points.is_some() {
+            return Err(Error::invalid(
+                "waypoints.points",
+                "given",
+                "only allowed with generator = \"fixed\"",
+            ));
+        }
+        let g = match base {
+            Some(mut g) => {
+                if let Some(s) = self.start {
+                    g.start = s;
+                }
+                for (axis, r) in [self.x, self.y, self.z].into_iter().enumerate() {
+                    if let Some(r) = r {
+                        g.increments[axis] = r.into();
+                    }
+                }
+                if let Some(f) = self.flatten_y {
+                    g.flatten_y = f;
+                }
+                g
+            }
+            None => {
+                let need = |name: &str| {
+                    Error::invalid(
+                        format!("waypoints.{name}"),
+                        "missing",
+                        "generator = \"custom\" needs start, x, y, z and flatten_y",
+                    )
+                };
+                WaypointGenerator {
+                    start: self.start.ok_or_else(|| need("start"))?,
+                    increments: [
+                        self.x.ok_or_else(|| need("x"))?.into(),
+                        self.y.ok_or_else(|| need("y"))?.into(),
+                        self.z.ok_or_else(|| need("z"))?.into(),
+                    ],
+                    flatten_y: self.flatten_y.ok_or_else(|| need("flatten_y"))?,
+                }
+            }
+        };
+        g.validate("waypoints")?;
+        let can_move = g.increments.iter().enumerate().any(|(axis, inc)| {
+            let flattened = axis == 1 && g.flatten_y;
+            !flattened
+                && match *inc {
+                    Increment::Uniform { lo, hi } => lo != 0.0 || hi != 0.0,
+                    Increment::Constant(c) => c != 0.0,
+                }
+        });
+        if !can_move {
+            return Err(Error::invalid(
+                "waypoints",
+                "all increments 0",
+                "at least one coordinate increment must be non-zero (equal consecutive waypoints \
+                 make a zero-length segment)",
+            ));
+        }
+        Ok(WaypointSource::Generator(g))
+    }
+}
+
+/// Resolved waypoint source.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WaypointSource {
+    /// Drawn anew at every reset.
+    Generator(WaypointGenerator),
+    /// The same N + 1 points at every reset.
+    Fixed(Vec<Vec3>),
+}
+
+/// The named start position.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NamedStart {
+    /// Start at the first waypoint (the office reset `x_W = waypoints[1]`).
+    FirstWaypoint,
+}
+
+/// Initial position: a point or the first waypoint.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum StartPosition {
+    /// A fixed point in W [m] (3D and 2D resets: the origin).
+    Point([f64; 3]),
+    /// A named position.
+    Named(NamedStart),
+}
+
+/// The state every episode starts from (spec §6.1); t = 0.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialState {
+    /// Start position.
+    pub position: StartPosition,
+    /// Attitude `R_W` as rows (columns are the body axes in W). Must be a rotation (to 1e-9).
+    pub rotation: [[f64; 3]; 3],
+    /// Body velocity `v_B` [m/s].
+    #[serde(default)]
+    pub velocity_b: [f64; 3],
+    /// Body rate `ω_B` [rad/s].
+    #[serde(default)]
+    pub omega_b: [f64; 3],
+}
+
+/// The 2D reset attitude `RotZ(−π/2)·RotY(−π/2)·RotX(π)` as its exact matrix
+/// `[0 −1 0; 0 0 −1; 1 0 0]`: body x (thrust) → world +z, body y → world −x, body z → world −y.
+pub const VTOL2D_ROTATION: [[f64; 3]; 3] = [[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]];
+
+const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+impl InitialState {
+    /// The rotation as a matrix.
+    pub fn rotation_matrix(&self) -> Mat3 {
+        let r = &self.rotation;
+        Mat3::new(
+            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+        )
+    }
+}
+
+/// Gravity as written in a file: `true` (= (0, 0, −9.81)), `false` (= 0) or a vector.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum GravitySpec {
+    Switch(bool),
+    Vector([f64; 3]),
+}
+
+fn gravity_from_spec<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<[f64; 3], D::Error> {
+    Ok(match GravitySpec::deserialize(d)? {
+        GravitySpec::Switch(true) => GRAVITY_W.into(),
+        GravitySpec::Switch(false) => [0.0; 3],
+        GravitySpec::Vector(v) => v,
+    })
+}
+
+/// The full configuration of one environment. Build it with [`EnvConfig::quadrotor3d`],
+/// [`EnvConfig::vtol2d`], [`EnvConfig::office`] or [`EnvConfig::from_toml_str`]; check it with
+/// [`EnvConfig::validate`] (the environment constructors do).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvConfig {
+    /// Which environment.
+    pub env: EnvKind,
+    /// Reward phase.
+    pub phase: Phase,
+    /// Constants of the slow phase.
+    pub slow: PhaseParams,
+    /// Constants of the fast phase.
+    pub fast: PhaseParams,
+    /// Gravity acceleration in W [m/s²]; `true`/`false` in a file mean (0, 0, −9.81)/(0, 0, 0).
+    /// Default on (spec Q1: the stored `RigidBodies.jl` has it off).
+    #[serde(deserialize_with = "gravity_from_spec")]
+    pub gravity: [f64; 3],
+    /// Crazyflie coefficient set (thrust polynomial, inertia and damping together); quadrotors only.
+    pub coefficients: Coefficients,
+    /// Waypoint acceptance radius r_tol [m] (reached when ‖x − w‖ < r_tol).
+    pub r_tol: f64,
+    /// N, the number of waypoints including the start point (the course has N + 1 points).
+    pub num_waypoints: usize,
+    /// Waypoint source.
+    pub waypoints: WaypointConfig,
+    /// The episode ends when ‖x − φ‖ exceeds this [m].
+    pub off_path_limit: f64,
+    /// The episode ends when t > N · this [s].
+    pub time_limit_per_waypoint: f64,
+    /// Time step Δt [s].
+    pub dt: f64,
+    /// The start state.
+    pub initial: InitialState,
+    /// Observation entries after the last waypoint.
+    pub next_next_after_last: NextNextAfterLast,
+    /// Improvement, off by default: project R back onto SO(3) after each step.
+    pub orthonormalize: bool,
+}
+
+impl EnvConfig {
+    /// `RL_PPO_quadcopter_3D`: Crazyflie (corrected coefficients), r_tol 0.5, N = 4, spatial
+    /// generator, start at rest at the origin with R = I, slow phase, gravity on.
+    pub fn quadrotor3d() -> Self {
+        EnvConfig {
+            env: EnvKind::Quadrotor3d,
+            phase: Phase::Slow,
+            slow: PhaseParams::SLOW,
+            fast: PhaseParams::FAST,
+            gravity: GRAVITY_W.into(),
+            coefficients: Coefficients::Corrected,
+            r_tol: 0.5,
+            num_waypoints: 4,
+            waypoints: WaypointConfig::preset(GeneratorKind::Spatial),
+            off_path_limit: 5.0,
+            time_limit_per_waypoint: 3.0,
+            dt: 0.025,
+            initial: InitialState {
+                position: StartPosition::Point([0.0; 3]),
+                rotation: IDENTITY,
+                velocity_b: [0.0; 3],
+                omega_b: [0.0; 3],
+            },
+            next_next_after_last: NextNextAfterLast::Keep,
+            orthonormalize: false,
+        }
+    }
+
+    /// `RL_2D_elektra_PPO`: ETH tailsitter in the x–z plane, r_tol 1.0, N = 4,
+    /// `generate_trajectory_2D`, start at the origin with the nose up ([`VTOL2D_ROTATION`]).
+    pub fn vtol2d() -> Self {
+        EnvConfig {
+            env: EnvKind::Vtol2d,
+            r_tol: 1.0,
+            waypoints: WaypointConfig::preset(GeneratorKind::Planar),
+            initial: InitialState {
+                rotation: VTOL2D_ROTATION,
+                ..Self::quadrotor3d().initial
+            },
+            ..Self::quadrotor3d()
+        }
+    }
+
+    /// `RL_PPO_quadcopter_3D_office`: the fixed office track (N = 9, time limit 27 s), starting at
+    /// its first point (11, 3, 0.4).
+    pub fn office() -> Self {
+        EnvConfig {
+            env: EnvKind::Office,
+            num_waypoints: OFFICE_TARGETS,
+            waypoints: WaypointConfig::fixed(&office_track()),
+            initial: InitialState {
+                position: StartPosition::Named(NamedStart::FirstWaypoint),
+                ..Self::quadrotor3d().initial
+            },
+            ..Self::quadrotor3d()
+        }
+    }
+
+    /// The faithful default of `kind`.
+    pub fn default_for(kind: EnvKind) -> Self {
+        match kind {
+            EnvKind::Quadrotor3d => Self::quadrotor3d(),
+            EnvKind::Vtol2d => Self::vtol2d(),
+            EnvKind::Office => Self::office(),
+        }
+    }
+
+    /// Constants of the active phase.
+    pub fn phase_params(&self) -> &PhaseParams {
+        match self.phase {
+            Phase::Slow => &self.slow,
+            Phase::Fast => &self.fast,
+        }
+    }
+
+    /// Gravity as a vector.
+    pub fn gravity_w(&self) -> Vec3 {
+        Vec3::from(self.gravity)
+    }
+
+    /// Time limit `N · time_limit_per_waypoint` [s] (the episode ends when t exceeds it).
+    pub fn time_limit(&self) -> f64 {
+        self.num_waypoints as f64 * self.time_limit_per_waypoint
+    }
+
+    /// Parse a TOML config: `env` (required) picks the defaults, every other key overrides.
+    /// Tables merge key by key, except that a `[waypoints]` table naming a `generator` replaces
+    /// the default waypoint source. Unknown keys and invalid values are errors naming the field.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
+        let parse_err = |message: String| Error::Parse {
+            path: origin.into(),
+            message,
+        };
+        let patch: toml::Table = toml::from_str(text).map_err(|e| parse_err(e.to_string()))?;
+        let kind = match patch.get("env") {
+            None => {
+                return Err(Error::invalid(
+                    "env",
+                    "missing",
+                    "must name the environment: \"quadrotor3d\", \"vtol2d\" or \"office\"",
+                ))
+            }
+            Some(v) => EnvKind::deserialize(v.clone()).map_err(|_| {
+                Error::invalid(
+                    "env",
+                    v.to_string(),
+                    "must be \"quadrotor3d\", \"vtol2d\" or \"office\"",
+                )
+            })?,
+        };
+        if kind == EnvKind::Vtol2d && patch.contains_key("coefficients") {
+            return Err(Error::invalid(
+                "coefficients",
+                patch["coefficients"].to_string(),
+                "selects the Crazyflie set; vtol2d flies the ETH tailsitter (remove the key)",
+            ));
+        }
+        let base = Self::default_for(kind);
+        let mut value = toml::Value::try_from(&base).map_err(|e| parse_err(e.to_string()))?;
+        merge(&mut value, toml::Value::Table(patch));
+        let cfg: EnvConfig = value
+            .try_into()
+            .map_err(|e: toml::de::Error| parse_err(e.to_string()))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Read and validate a TOML file (see [`EnvConfig::from_toml_str`]).
+    pub fn from_toml_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// The config as TOML (every field written out).
+    pub fn to_toml_string(&self) -> Result<String> {
+        toml::to_string(self).map_err(|e| Error::Other(format!("cannot write the env config as TOML: {e}")))
+    }
+
+    /// Check every value; errors name the field, the value and the allowed range.
+    pub fn validate(&self) -> Result<()> {
+        self.slow.validate("slow")?;
+        self.fast.validate("fast")?;
+        for (i, g) in self.gravity.iter().enumerate() {
+            crate::error::ensure_finite(&format!("gravity[{i}]"), *g)?;
+        }
+        positive_finite("r_tol", self.r_tol)?;
+        positive_finite("off_path_limit", self.off_path_limit)?;
+        positive_finite("time_limit_per_waypoint", self.time_limit_per_waypoint)?;
+        positive_finite("dt", self.dt)?;
+        if !(2..=100_000).contains(&self.num_waypoints) {
+            return Err(Error::invalid(
+                "num_waypoints",
+                self.num_waypoints,
+                "must be in 2..=100000 (the start point counts; the course gets one more dummy point)",
+            ));
+        }
+        match self.waypoints.resolve()? {
+            WaypointSource::Fixed(points) => {
+                if points.len() != self.num_waypoints + 1 {
+                    return Err(Error::invalid(
+                        "waypoints.points",
+                        format!("{} points", points.len()),
+                        format!(
+                            "must hold num_waypoints + 1 = {} points (the last one is the dummy point)",
+                            self.num_waypoints + 1
+                        ),
+                    ));
+                }
+                crate::path::check_waypoints("waypoints.points", &points)?;
+                if self.env == EnvKind::Vtol2d {
+                    check_planar("waypoints.points", &points)?;
+                }
+            }
+            WaypointSource::Generator(g) => {
+                if self.env == EnvKind::Vtol2d && !(g.flatten_y && g.start[1] == 0.0) {
+                    return Err(Error::invalid(
+                        "waypoints.flatten_y",
+                        g.flatten_y,
+                        "vtol2d flies in the x–z plane: the generator must set y = 0 (flatten_y = true, \
+                         start y = 0)",
+                    ));
+                }
+            }
+        }
+        let init = &self.initial;
+        if let StartPosition::Point(p) = init.position {
+            for (i, v) in p.iter().enumerate() {
+                crate::error::ensure_finite(&format!("initial.position[{i}]"), *v)?;
+            }
+            if self.env == EnvKind::Vtol2d && p[1] != 0.0 {
+                return Err(Error::invalid(
+                    "initial.position[1]",
+                    p[1],
+                    "vtol2d flies in the x–z plane: y must be 0",
+                ));
+            }
+        }
+        for (i, v) in init.velocity_b.iter().enumerate() {
+            crate::error::ensure_finite(&format!("initial.velocity_b[{i}]"), *v)?;
+        }
+        for (i, v) in init.omega_b.iter().enumerate() {
+            crate::error::ensure_finite(&format!("initial.omega_b[{i}]"), *v)?;
+        }
+        for (i, row) in init.rotation.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                crate::error::ensure_finite(&format!("initial.rotation[{i}][{j}]"), *v)?;
+            }
+        }
+        let r = init.rotation_matrix();
+        let err = crate::rotation::orthonormality_error(&r);
+        if err > 1e-9 || r.determinant() <= 0.0 {
+            return Err(Error::invalid(
+                "initial.rotation",
+                format!("{:?}", init.rotation),
+                format!(
+                    "must be a rotation matrix (RᵀR = I to 1e-9, det = +1); |RᵀR − I| = {err:.3e}, det = {:.6}",
+                    r.determinant()
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self::quadrotor3d()
+    }
+}
+
+fn check_planar(field: &str, points: &[Vec3]) -> Result<()> {
+    for (i, p) in points.iter().enumerate() {
+        if p.y != 0.0 {
+            return Err(Error::invalid(
+                format!("{field}[{i}][1]"),
+                p.y,
+                "vtol2d flies in the x–z plane: every waypoint needs y = 0",
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn positive_finite(field: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(field, v, "must be a finite number > 0"))
+    }
+}
+
+fn merge(base: &mut toml::Value, patch: toml::Value) {
+    match (base, patch) {
+        (toml::Value::Table(b), toml::Value::Table(p)) => {
+            for (k, v) in p {
+                let replaces_source = k == "waypoints" && v.get("generator").is_some();
+                match b.get_mut(&k) {
+                    Some(slot) if !replaces_source => merge(slot, v),
+                    _ => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate() {
+        for kind in [EnvKind::Quadrotor3d, EnvKind::Vtol2d, EnvKind::Office] {
+            EnvConfig::default_for(kind).validate().unwrap();
+        }
+        // Office: N = 9 ⇒ time limit 27 s (spec §6.7).
+        assert_eq!(EnvConfig::office().time_limit(), 27.0);
+        assert_eq!(EnvConfig::quadrotor3d().time_limit(), 12.0);
+    }
+
+    #[test]
+    fn toml_round_trip_of_every_default() {
+        for kind in [EnvKind::Quadrotor3d, EnvKind::Vtol2d, EnvKind::Office] {
+            let cfg = EnvConfig::default_for(kind);
+            let text = cfg.to_toml_string().unwrap();
+            // vtol2d rejects an explicit `coefficients`; drop that line for the round trip.
+            let text: String = text
+                .lines()
+                .filter(|l| !(kind == EnvKind::Vtol2d && l.starts_with("coefficients")))
+                .map(|l| format!("{l}\n"))
+                .collect();
+            assert_eq!(EnvConfig::from_toml_str(&text, "t").unwrap(), cfg, "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn toml_overrides_and_switches() {
+        let cfg = EnvConfig::from_toml_str(
+            "env = \"quadrotor3d\"\nphase = \"fast\"\ngravity = false\noff_path_limit = 1.0\n\
+             [fast]\nv_max = 30.0\n[waypoints]\ngenerator = \"spatial\"\nz = [0.5, 2.0]\n",
+            "t",
+        )
+        .unwrap();
+        assert_eq!(cfg.phase, Phase::Fast);
+        assert_eq!(cfg.gravity, [0.0; 3]);
+        assert_eq!(cfg.fast.v_max, 30.0);
+        assert_eq!(cfg.fast.v_min, 4.0);
+        assert_eq!(cfg.off_path_limit, 1.0);
+        match cfg.waypoints.resolve().unwrap() {
+            WaypointSource::Generator(g) => {
+                assert_eq!(g.increments[2], Increment::Uniform { lo: 0.5, hi: 2.0 });
+                assert_eq!(g.increments[0], Increment::Uniform { lo: -3.0, hi: 3.0 });
+            }
+            other => panic!("{other:?}"),
+        }
+        // A generator table replaces the office's fixed points instead of merging with them.
+        let cfg = EnvConfig::from_toml_str(
+            "env = \"office\"\nnum_waypoints = 4\n[waypoints]\ngenerator = \"horizontal\"\n",
+            "t",
+        )
+        .unwrap();
+        assert!(matches!(cfg.waypoints.resolve().unwrap(), WaypointSource::Generator(_)));
+        let cfg = EnvConfig::from_toml_str("env = \"vtol2d\"\ngravity = [0.0, 0.0, -1.62]\n", "t").unwrap();
+        assert_eq!(cfg.gravity, [0.0, 0.0, -1.62]);
+        assert_eq!(cfg.r_tol, 1.0);
+    }
+
+    #[test]
+    fn invalid_values_name_the_field() {
+        let cases = [
+            ("env = \"quadrotor3d\"\nr_tol = -1.0\n", "r_tol"),
+            ("env = \"quadrotor3d\"\nnum_waypoints = 1\n", "num_waypoints"),
+            ("env = \"quadrotor3d\"\ndt = 0.0\n", "dt"),
+            ("env = \"quadrotor3d\"\n[slow]\nv_min = 5.0\n", "slow.v_min"),
+            ("env = \"quadrotor3d\"\n[waypoints]\ngenerator = \"custom\"\n", "waypoints.start"),
+            ("env = \"quadrotor3d\"\n[waypoints]\ngenerator = \"spatial\"\nx = [2.0, 1.0]\n", "lo"),
+            ("env = \"office\"\nnum_waypoints = 4\n", "waypoints.points"),
+            ("env = \"vtol2d\"\ncoefficients = \"uncorrected\"\n", "coefficients"),
+            ("env = \"vtol2d\"\n[waypoints]\ngenerator = \"spatial\"\n", "flatten_y"),
+            ("env = \"quadrotor3d\"\n[initial]\nrotation = [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]]\n", "initial.rotation"),
+            ("env = \"quadrotor3d\"\n[waypoints]\ngenerator = \"fixed\"\npoints = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [3.0, 0.0, 0.0]]\n", "zero-length"),
+            ("r_tol = 1.0\n", "env"),
+            ("env = \"quadrotor3d\"\nbogus = 1\n", "bogus"),
+            ("env = \"plane\"\n", "env"),
+        ];
+        for (text, needle) in cases {
+            let e = EnvConfig::from_toml_str(text, "t").unwrap_err().to_string();
+            assert!(e.contains(needle), "{text:?}: {e}");
+        }
+    }
+}

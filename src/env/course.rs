@@ -1,0 +1,237 @@
+//! The waypoint course of one episode: the N + 1 points, the current target, the reached flags and
+//! the projection/progress of spec §5.1–§5.2, with everything that does not depend on the position
+//! precomputed at reset so that a step allocates nothing.
+
+use crate::error::Result;
+use crate::path::check_waypoints;
+use crate::Vec3;
+
+/// Waypoints (N targets including the start point, plus the dummy last point) and the episode's
+/// progress bookkeeping. Indices are 0-based: `next_target() = current_point − 1` of the original.
+#[derive(Debug, Clone, Default)]
+pub struct Course {
+    points: Vec<Vec3>,
+    /// `d_k = w_{k+1} − w_k`.
+    seg: Vec<Vec3>,
+    /// `‖d_k‖²`, written as the original's `norm(next_gate − gate)^2`.
+    seg_len2: Vec<f64>,
+    /// `cum[k] = Σ_{i<k} ‖w_{i+1} − w_i‖`, summed left to right as the original's progress loop.
+    cum: Vec<f64>,
+    n_targets: usize,
+    norm_way: f64,
+    next: usize,
+    reached: Vec<bool>,
+    reached_count: usize,
+}
+
+/// The closest point of the course polyline (dummy segment included) to a position.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Projection {
+    /// Segment index k (0-based): `w_k → w_{k+1}`.
+    pub segment: usize,
+    /// The projected point φ.
+    pub point: Vec3,
+    /// `‖x − φ‖`, the off-path distance.
+    pub distance: f64,
+}
+
+impl Course {
+    /// Load N + 1 points (`points.len() = n_targets + 1`) and reset the bookkeeping: target 1 is
+    /// next, only the start point counts as reached. Reuses the allocations of the previous
+    /// episode. Rejects degenerate lists (see [`check_waypoints`]) and a length mismatch.
+    pub fn load(&mut self, n_targets: usize, points: &[Vec3], field: &str) -> Result<()> {
+        if points.len() != n_targets + 1 || n_targets < 2 {
+            return Err(crate::Error::invalid(
+                field,
+                format!("{} points", points.len()),
+                format!(
+                    "needs N + 1 points with N >= 2 targets (start included) and a dummy last point; \
+                     N = {n_targets}"
+                ),
+            ));
+        }
+        check_waypoints(field, points)?;
+        self.points.clear();
+        self.points.extend_from_slice(points);
+        self.n_targets = n_targets;
+        self.precompute();
+        self.restart();
+        Ok(())
+    }
+
+    /// Fill the derived tables from `points`.
+    fn precompute(&mut self) {
+        self.seg.clear();
+        self.seg_len2.clear();
+        self.cum.clear();
+        let mut acc = 0.0;
+        self.cum.push(acc);
+        for k in 0..self.points.len() - 1 {
+            let d = self.points[k + 1] - self.points[k];
+            let n = d.norm();
+            self.seg.push(d);
+            self.seg_len2.push(n * n);
+            acc += n;
+            self.cum.push(acc);
+        }
+        // norm_way = Σ_{i=1..N−1} ‖w_i − w_{i+1}‖: the same additions as cum up to N − 1.
+        self.norm_way = self.cum[self.n_targets - 1];
+    }
+
+    /// Back to the start of the episode on the same points.
+    pub fn restart(&mut self) {
+        self.next = 1;
+        self.reached.clear();
+        self.reached.resize(self.n_targets, false);
+        self.reached[0] = true;
+        self.reached_count = 1;
+    }
+
+    /// All N + 1 points.
+    pub fn points(&self) -> &[Vec3] {
+        &self.points
+    }
+
+    /// N, the number of targets including the start point.
+    pub fn n_targets(&self) -> usize {
+        self.n_targets
+    }
+
+    /// `norm_way`: the length of the N − 1 real segments [m].
+    pub fn norm_way(&self) -> f64 {
+        self.norm_way
+    }
+
+    /// Index of the current target (N when every target has been reached: then the dummy point).
+    pub fn next_target(&self) -> usize {
+        self.next
+    }
+
+    /// Reached flags of the N targets (`reached_goal`).
+    pub fn reached(&self) -> &[bool] {
+        &self.reached
+    }
+
+    /// How many targets are reached (the start point included).
+    pub fn reached_count(&self) -> usize {
+        self.reached_count
+    }
+
+    /// Every target reached in order.
+    pub fn complete(&self) -> bool {
+        self.reached_count == self.n_targets
+    }
+
+    /// The waypoint check (spec §6.2 step 6): only the current target, strict `<`, at most one
+    /// per call. Returns whether it was reached (then the next one becomes current).
+    #[inline]
+    pub fn check_arrival(&mut self, x: &Vec3, r_tol: f64) -> bool {
+        if (x - self.points[self.next]).norm() < r_tol {
+            self.reached[self.next] = true;
+            self.reached_count += 1;
+            self.next += 1;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// `calculate_progress`: project x on every segment, dummy one included,
+    /// `t = clamp(((x − w_k)·d_k)/‖d_k‖², 0, 1)`, `φ_k = w_k + t·d_k`, and keep the first segment
+    /// of smallest `‖x − φ_k‖` (Julia's `argmin`).
+    #[inline]
+    pub fn project(&self, x: &Vec3) -> Projection {
+        let mut best = Projection {
+            segment: 0,
+            point: *x,
+            distance: f64::INFINITY,
+        };
+        for k in 0..self.seg.len() {
+            let g = self.points[k];
+            let d = self.seg[k];
+            let t = ((x - g).dot(&d) / self.seg_len2[k]).clamp(0.0, 1.0);
+            let phi = g + d * t;
+            let dist = (x - phi).norm();
+            // `k == 0` keeps segment 0 even for a NaN distance, as argmin would.
+            if dist < best.distance || k == 0 {
+                best = Projection {
+                    segment: k,
+                    point: phi,
+                    distance: dist,
+                };
+            }
+        }
+        best
+    }
+
+    /// The environments' progress (spec §5.2): `Σ_{i=1..k} ‖w_i − w_{i−1}‖ + ‖w_k − φ‖`.
+    #[inline]
+    pub fn progress(&self, p: &Projection) -> f64 {
+        self.cum[p.segment] + (self.points[p.segment] - p.point).norm()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// Spec §5.1 reference: `calculate_progress(points, [12, 0, 8]) = (3, [10.844118830662813, 0,
+    /// 9.474228289933471])` (1-based segment 3 = 0-based 2). The reference has 4 points, i.e.
+    /// N = 3 targets and a dummy.
+    #[test]
+    fn projection_matches_the_recorded_example() {
+        let pts = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(5.918893392910466, 0.0, 2.276704909732835),
+            Vec3::new(10.512488076821521, 0.0, 9.214210390293555),
+            Vec3::new(15.81883218564874, 0.0, 13.374694404403403),
+        ];
+        let mut c = Course::default();
+        c.load(3, &pts, "w").unwrap();
+        let p = c.project(&Vec3::new(12.0, 0.0, 8.0));
+        assert_eq!(p.segment, 2);
+        assert_relative_eq!(p.point.x, 10.844118830662813, max_relative = 1e-14);
+        assert_relative_eq!(p.point.z, 9.474228289933471, max_relative = 1e-14);
+        // Spec: segment distances 8.3508062, 1.9106165, 1.8733420.
+        assert_relative_eq!(p.distance, 1.8733420, max_relative = 1e-7);
+        // progress = ‖w1 − w0‖ + ‖w2 − w1‖ + ‖w2 − φ‖ (t₃ = 0.0624970 of segment 3).
+        let l0 = (pts[1] - pts[0]).norm();
+        let l1 = (pts[2] - pts[1]).norm();
+        let l2 = (pts[3] - pts[2]).norm();
+        assert_relative_eq!(c.progress(&p), l0 + l1 + 0.0624970 * l2, max_relative = 1e-6);
+        // norm_way excludes the dummy segment.
+        assert_relative_eq!(c.norm_way(), l0 + l1, max_relative = 1e-15);
+    }
+
+    #[test]
+    fn arrival_is_strict_and_one_per_call() {
+        let pts = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(0.0, 0.0, 1.2),
+            Vec3::new(0.0, 0.0, 5.0),
+        ];
+        let mut c = Course::default();
+        c.load(3, &pts, "w").unwrap();
+        // Exactly r_tol away: not reached (strict <).
+        assert!(!c.check_arrival(&Vec3::new(0.0, 0.0, 0.5), 0.5));
+        // Within both target 1 and target 2: only target 1 counts in this call.
+        assert!(c.check_arrival(&Vec3::new(0.0, 0.0, 1.1), 0.5));
+        assert_eq!((c.next_target(), c.reached_count()), (2, 2));
+        assert!(c.check_arrival(&Vec3::new(0.0, 0.0, 1.1), 0.5));
+        assert!(c.complete());
+        assert_eq!(c.reached(), &[true, true, true]);
+        c.restart();
+        assert_eq!((c.next_target(), c.reached_count()), (1, 1));
+    }
+
+    #[test]
+    fn degenerate_lists_are_rejected() {
+        let mut c = Course::default();
+        let p = Vec3::new(1.0, 2.0, 3.0);
+        assert!(c.load(2, &[Vec3::zeros(), p, p], "w").is_err());
+        assert!(c.load(2, &[Vec3::zeros(), p], "w").is_err());
+        assert!(c.load(2, &[Vec3::zeros(), p, Vec3::new(f64::NAN, 0.0, 0.0)], "w").is_err());
+    }
+}
