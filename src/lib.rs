@@ -11,6 +11,7 @@
 //! (`v_w = r_w · v_b`), `omega_b` body angular velocity in B. See `docs/frames.md`.
 
 pub mod bench;
+pub mod cases;
 pub mod env;
 pub mod error;
 pub mod integrate;
