@@ -20,8 +20,10 @@ pub mod julia;
 pub mod model;
 pub mod params;
 pub mod path;
+pub mod plot;
 pub mod policy;
 pub mod rotation;
+pub mod trainer;
 
 pub use error::{Error, Result};
 

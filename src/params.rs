@@ -33,7 +33,9 @@ pub struct BodySpec {
 }
 
 impl Body {
-    /// Validate and build; `J⁻¹` is computed by LU decomposition (as Julia's `inv`).
+    /// Validate and build; `J⁻¹` is computed by LU decomposition (Julia's `inv` uses LAPACK's LU
+    /// for full matrices and a triangular inverse for diagonal ones: identical `1/J_ii` for diagonal
+    /// tensors, possibly different last bits for the full Crazyflie tensor).
     ///
     /// Errors name the field: mass must be finite and > 0, the inertia finite, symmetric
     /// (to 1e-12 relative) and positive definite, the damping finite and ≥ 0.
@@ -171,7 +173,7 @@ pub struct VtolParams {
     pub air_density: f64,
     /// Propeller disk area A_d \[m²\].
     pub prop_disk: f64,
-    /// Aerodynamic pitching-moment coefficient kp1.
+    /// Aerodynamic pitching-moment coefficient kp1: `m_pitch = kp1·sin α·ν²`.
     pub kp1: f64,
     /// Wing airflow → pitch b_pitch [N·m/(m/s)²].
     pub b_pitch: f64,
@@ -187,27 +189,29 @@ pub struct VtolParams {
     pub torque_to_thrust: f64,
     /// Propeller offset along y_B, l \[m\].
     pub prop_distance: f64,
-    /// Lift coefficients kl1, kl2, kl3.
+    /// Lift coefficients kl1, kl2, kl3:
+    /// `f_lift = (kl1·sin α·cos²α + kl2·sin³α)·ν² + kl3·f_avg`, `f_avg = (f_l + f_r)/2`.
     pub kl1: f64,
     /// See `kl1`.
     pub kl2: f64,
     /// See `kl1`.
     pub kl3: f64,
-    /// Drag coefficients kd1, kd2, kd3.
+    /// Drag coefficients kd1, kd2, kd3: `f_drag = (kd1·sin²α·cos α + kd2·cos α)·ν² + kd3·f_avg`.
     pub kd1: f64,
     /// See `kd1`.
     pub kd2: f64,
     /// See `kd1`.
     pub kd3: f64,
-    /// Rotor thrust limits \[N\], f_min ≤ f_max.
+    /// Rotor thrust limits \[N\], f_min ≤ f_max: `f = max(f_min, min(f, f_max))` per rotor.
     pub f_min: f64,
     /// See `f_min`.
     pub f_max: f64,
-    /// Flap angle limits \[rad\], δ_min ≤ δ_max.
+    /// Flap angle limits \[rad\], δ_min ≤ δ_max: `δ = max(δ_min, min(δ, δ_max))` per flap.
     pub delta_min: f64,
     /// See `delta_min`.
     pub delta_max: f64,
-    /// Flat-plate drag coefficient C_w (read only by the quaternion integrator's damping).
+    /// Flat-plate drag coefficient C_w. Read by no model; the quaternion integrator takes C_w from
+    /// `QuaternionOptions::cw`, whose default equals this value.
     pub cw: f64,
     /// Rigid-body parameters.
     pub body: Body,
@@ -256,7 +260,7 @@ impl VtolParams {
         }
     }
 
-    /// Check every value: finite, ρ > 0, A_d > 0, f_min ≤ f_max, δ_min ≤ δ_max.
+    /// Check every value: finite, ρ > 0, A_d > 0, 0 ≤ f_min ≤ f_max, δ_min ≤ δ_max.
     pub fn validate(&self) -> Result<()> {
         let named = [
             ("air_density", self.air_density),
@@ -284,6 +288,10 @@ impl VtolParams {
         all_finite(&named)?;
         positive("air_density", self.air_density)?;
         positive("prop_disk", self.prop_disk)?;
+        if self.f_min < 0.0 {
+            // A negative thrust makes the slip-stream airspeed sqrt(2 f/(ρ A_d) + …) NaN.
+            return Err(Error::invalid("f_min", self.f_min, "must be >= 0 [N]"));
+        }
         ordered("f_min", self.f_min, "f_max", self.f_max)?;
         ordered("delta_min", self.delta_min, "delta_max", self.delta_max)
     }
@@ -391,29 +399,29 @@ impl CrazyflieParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct McParams {
-    /// Flap → pitch gain.
+    /// Flap → pitch gain: `τ_pitch = c_pitch·(a4·a2 + a3·a1)`.
     pub c_pitch: f64,
-    /// Flap → roll gain.
+    /// Flap → roll gain: `τ_roll = c_roll·(a3·a1 − a4·a2)`.
     pub c_roll: f64,
-    /// Propeller offset \[m\].
+    /// Propeller offset l \[m\]: `τ_yaw = (l − prop_shift)·a2 − (l + prop_shift)·a1`.
     pub prop_distance: f64,
-    /// Asymmetry of the propeller offsets \[m\].
+    /// Asymmetry of the propeller offsets \[m\] (see `prop_distance`).
     pub prop_shift: f64,
-    /// Pitching-moment coefficient.
+    /// Pitching-moment coefficient: `m_pitch = kp1·sin α·ν²`.
     pub kp1: f64,
-    /// PWM → thrust scale.
+    /// PWM → motor force scale: `a1 = (p1 − f_shift)·f_scale`, `a2 = (p2 − f_shift)·f_scale`.
     pub f_scale: f64,
-    /// PWM → flap scale.
+    /// PWM → flap scale: `a3 = (p3 − δr_shift)·δ_scale`, `a4 = −(p4 − δl_shift)·δ_scale`.
     pub delta_scale: f64,
-    /// PWM offset of the motors.
+    /// PWM offset of both motors (see `f_scale`).
     pub f_shift: f64,
-    /// PWM offset of the left flap.
+    /// PWM offset of the left flap (see `delta_scale`).
     pub delta_l_shift: f64,
-    /// PWM offset of the right flap.
+    /// PWM offset of the right flap (see `delta_scale`).
     pub delta_r_shift: f64,
-    /// Flat-plate drag coefficient.
+    /// Flat-plate drag coefficient (read by no model).
     pub cw: f64,
-    /// Air density [kg/m³].
+    /// Air density [kg/m³] (read by no model).
     pub air_density: f64,
     /// Rigid-body parameters.
     pub body: Body,
@@ -475,6 +483,17 @@ pub trait ParamSet: Sized + Serialize + serde::de::DeserializeOwned {
 
     /// Start from `self` (e.g. a built-in set) and override only the keys present in `text`;
     /// nested tables (`[body]`, `[thrust]`) merge key by key. Unknown keys are errors.
+    ///
+    /// ```
+    /// use flyonic::params::{ParamSet, VtolParams};
+    ///
+    /// let base = VtolParams::eth_vtol();
+    /// let p = base.overridden_by_toml("f_max = 1.5\n[body]\nmass = 0.2\n", "inline").unwrap();
+    /// assert_eq!((p.f_max, p.body.mass()), (1.5, 0.2));
+    /// assert_eq!(p.body.inertia(), base.body.inertia()); // keys not named keep their value
+    /// assert!(base.overridden_by_toml("gravity = 9.81", "inline").is_err()); // not a field
+    /// assert!(base.overridden_by_toml("f_min = 2.0", "inline").is_err()); // f_min > f_max
+    /// ```
     fn overridden_by_toml(&self, text: &str, origin: &str) -> Result<Self> {
         let parse_err = |message: String| Error::Parse {
             path: origin.into(),

@@ -8,9 +8,13 @@ use serde::{Deserialize, Serialize};
 
 /// `progress_along_line(g, n, x)`: the point of segment g→n closest to x,
 /// `g + clamp(((x − g)·(n − g)) / ‖n − g‖², 0, 1)·(n − g)`.
+///
+/// `‖n − g‖²` is evaluated as `d·d`; the original writes `norm(d)^2`, which can differ in the
+/// last bit. No guard for `g == n` (NaN, as in the original).
 pub fn progress_along_line(g: &Vec3, n: &Vec3, x: &Vec3) -> Vec3 {
     let d = n - g;
-    let t = ((x - g).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+    // `norm(n − g)^2` as the original writes it (a square root, then squared), not `d·d`.
+    let t = ((x - g).dot(&d) / d.norm().powi(2)).clamp(0.0, 1.0);
     g + d * t
 }
 
@@ -25,7 +29,9 @@ pub struct Projection {
 }
 
 /// `calculate_progress(gates, x)`: project x on every segment (including the dummy last one) and
-/// keep the closest; ties go to the first segment (Julia `argmin`).
+/// keep the closest; ties go to the first segment (Julia `argmin`):
+/// `φ_k = progress_along_line(w_k, w_{k+1}, x)`, `d_k = ‖x − φ_k‖`, `k* = argmin_k d_k`
+/// for k = 0 … K−2, returning `(k*, φ_{k*})`.
 ///
 /// Needs at least two waypoints and no two equal consecutive ones (see [`check_waypoints`]); with
 /// equal ones the original divides by zero.

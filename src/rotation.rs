@@ -32,9 +32,9 @@ impl Quaternion {
     pub fn pure(v: Vec3) -> Self {
         Quaternion { w: 0.0, v }
     }
-    /// `|q|² = q0² + q1² + q2² + q3²`.
+    /// `|q|² = ((q0² + q1²) + q2²) + q3²`, summed in ReferenceFrameRotations' order.
     pub fn norm_squared(&self) -> f64 {
-        self.w * self.w + self.v.norm_squared()
+        self.w * self.w + self.v.x * self.v.x + self.v.y * self.v.y + self.v.z * self.v.z
     }
     /// `|q|`.
     pub fn norm(&self) -> f64 {
@@ -82,7 +82,8 @@ impl Quaternion {
             v: self.v * s,
         }
     }
-    /// Rotate a body vector into the world frame: `vect(q ⊗ (0, v) ⊗ q⁻¹)`.
+    /// Rotate a body vector into the world frame: `vect(q ⊗ (0, v) ⊗ q⁻¹)`. Because
+    /// `q⁻¹ = conj(q)/|q|²`, this is an exact rotation even for a non-unit `q`.
     pub fn rotate(&self, v: &Vec3) -> Vec3 {
         (*self * Quaternion::pure(*v) * self.inv()).vect()
     }
@@ -142,8 +143,9 @@ pub fn skew(w: &Vec3) -> Mat3 {
     Mat3::new(0.0, -w.z, w.y, w.z, 0.0, -w.x, -w.y, w.x, 0.0)
 }
 
-/// The nearest rotation matrix to `r` (polar decomposition by SVD): used by the
-/// `orthonormalize` integrator option, never by default.
+/// The nearest rotation matrix to `r` (polar decomposition by SVD): `U·Vᵀ` for `r = U·Σ·Vᵀ`
+/// (returns `r` unchanged if the SVD fails). Used by the `orthonormalize` integrator option,
+/// never by default.
 pub fn orthonormalize(r: &Mat3) -> Mat3 {
     let svd = r.svd(true, true);
     match (svd.u, svd.v_t) {
@@ -152,7 +154,7 @@ pub fn orthonormalize(r: &Mat3) -> Mat3 {
     }
 }
 
-/// Largest deviation of `RᵀR` from the identity (0 for an exact rotation).
+/// Largest deviation of `RᵀR` from the identity, `max_ij |(RᵀR − I)_ij|` (0 for an exact rotation).
 pub fn orthonormality_error(r: &Mat3) -> f64 {
     (r.transpose() * r - Mat3::identity()).amax()
 }

@@ -158,7 +158,13 @@ impl Stats {
 
 /// Compare the Rust outputs `got` of a case of `f` with `want` at `tol`. Every output must be in
 /// `want` unless named in `unchecked`.
-pub fn compare(f: Function, got: &Outputs, want: &Outputs, tol: Tolerance, unchecked: &[String]) -> CaseOutcome {
+pub fn compare(
+    f: Function,
+    got: &Outputs,
+    want: &Outputs,
+    tol: Tolerance,
+    unchecked: &[String],
+) -> CaseOutcome {
     let mut s = Stats {
         max_abs: 0.0,
         max_rel: 0.0,
@@ -410,7 +416,10 @@ mod tests {
 
     #[test]
     fn tolerance_is_atol_plus_rtol_times_want() {
-        let t = Tolerance { rtol: 1e-12, atol: 1e-15 };
+        let t = Tolerance {
+            rtol: 1e-12,
+            atol: 1e-15,
+        };
         // allowed = 1e-15 + 1e-12·2 = 2.001e-12
         assert!(t.accepts(2.0 + 2.0e-12, 2.0));
         assert!(!t.accepts(2.0 + 2.1e-12, 2.0));

@@ -53,7 +53,12 @@ impl Outputs {
 
     /// Put the outputs in the order of `f`'s schema.
     pub fn sort_by_schema(&mut self, f: Function) {
-        let rank = |n: &str| f.outputs().iter().position(|(m, _)| *m == n).unwrap_or(usize::MAX);
+        let rank = |n: &str| {
+            f.outputs()
+                .iter()
+                .position(|(m, _)| *m == n)
+                .unwrap_or(usize::MAX)
+        };
         self.fields.sort_by_key(|(n, _)| rank(n));
     }
 
@@ -157,7 +162,6 @@ pub fn evaluate(input: &CaseInput) -> Result<Outputs> {
             o.push("projected", vec3(&p.projected));
             o.push("progress", Output::Real(path_progress(waypoints, &p)));
             o
-        }
-        // HOOK(env_rollout): run the rollout and push observations, rewards, dones, t_end, reached.
+        } // HOOK(env_rollout): run the rollout and push observations, rewards, dones, t_end, reached.
     })
 }

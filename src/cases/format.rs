@@ -82,7 +82,12 @@ impl Case {
 
     /// The case as one JSON object (fields in the order `id, fn, params, input, expected, …`).
     pub fn to_value(&self) -> Value {
-        Value::Object(self.pairs().into_iter().map(|(k, v)| (k.to_string(), v)).collect())
+        Value::Object(
+            self.pairs()
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect(),
+        )
     }
 
     /// The case as compact JSON text (what the Julia harness is given).
@@ -157,8 +162,20 @@ impl CaseFile {
         };
         match top.remove("format") {
             Some(Value::String(s)) if s == FORMAT_NAME => {}
-            Some(v) => return Err(Error::invalid("format", snippet(&v), format!("must be \"{FORMAT_NAME}\""))),
-            None => return Err(Error::invalid("format", "(missing)", format!("must be \"{FORMAT_NAME}\""))),
+            Some(v) => {
+                return Err(Error::invalid(
+                    "format",
+                    snippet(&v),
+                    format!("must be \"{FORMAT_NAME}\""),
+                ))
+            }
+            None => {
+                return Err(Error::invalid(
+                    "format",
+                    "(missing)",
+                    format!("must be \"{FORMAT_NAME}\""),
+                ))
+            }
         }
         let version = match top.remove("version") {
             Some(v) if v.as_u64() == Some(FORMAT_VERSION) => FORMAT_VERSION,
@@ -169,7 +186,13 @@ impl CaseFile {
                     format!("must be {FORMAT_VERSION} (the version this build reads)"),
                 ))
             }
-            None => return Err(Error::invalid("version", "(missing)", format!("must be {FORMAT_VERSION}"))),
+            None => {
+                return Err(Error::invalid(
+                    "version",
+                    "(missing)",
+                    format!("must be {FORMAT_VERSION}"),
+                ))
+            }
         };
         let source = match top.remove("source") {
             None => None,
@@ -184,7 +207,11 @@ impl CaseFile {
             .remove("cases")
             .ok_or_else(|| Error::invalid("cases", "(missing)", "must be a list of case objects"))?;
         let Value::Array(list) = cases_value else {
-            return Err(Error::invalid("cases", type_name(&cases_value), "must be a list of case objects"));
+            return Err(Error::invalid(
+                "cases",
+                type_name(&cases_value),
+                "must be a list of case objects",
+            ));
         };
         let mut cases = Vec::with_capacity(list.len());
         let mut seen = std::collections::HashSet::new();
@@ -236,7 +263,11 @@ impl CaseFile {
             out.push_str(if i == 0 { "\n    " } else { ",\n    " });
             write_pairs(&mut out, &case.pairs(), 4);
         }
-        out.push_str(if self.cases.is_empty() { "]\n}\n" } else { "\n  ]\n}\n" });
+        out.push_str(if self.cases.is_empty() {
+            "]\n}\n"
+        } else {
+            "\n  ]\n}\n"
+        });
         out
     }
 
@@ -342,7 +373,11 @@ pub fn type_name(v: &Value) -> &'static str {
 /// Parse a tolerance override object; `field` names it in errors.
 pub fn parse_tolerance(field: &str, v: &Value) -> Result<ToleranceOverride> {
     let Value::Object(m) = v else {
-        return Err(Error::invalid(field, snippet(v), "must be an object {\"rtol\": r, \"atol\": a}"));
+        return Err(Error::invalid(
+            field,
+            snippet(v),
+            "must be an object {\"rtol\": r, \"atol\": a}",
+        ));
     };
     let mut t = ToleranceOverride::default();
     for (k, x) in m {
@@ -384,7 +419,11 @@ fn tolerance_value(t: &ToleranceOverride) -> Value {
 
 fn parse_case(index: usize, v: Value) -> Result<Case> {
     let Value::Object(mut m) = v else {
-        return Err(Error::invalid(format!("cases[{index}]"), snippet(&v), "must be a case object"));
+        return Err(Error::invalid(
+            format!("cases[{index}]"),
+            snippet(&v),
+            "must be a case object",
+        ));
     };
     let id = match m.remove("id") {
         Some(Value::String(s)) if !s.is_empty() => s,
@@ -395,12 +434,24 @@ fn parse_case(index: usize, v: Value) -> Result<Case> {
                 "must be a non-empty string",
             ))
         }
-        None => return Err(Error::invalid(format!("cases[{index}].id"), "(missing)", "required (a string)")),
+        None => {
+            return Err(Error::invalid(
+                format!("cases[{index}].id"),
+                "(missing)",
+                "required (a string)",
+            ))
+        }
     };
     let name = |field: &str| format!("case '{id}': {field}");
     let fn_name = match m.remove("fn") {
         Some(Value::String(s)) => s,
-        Some(v) => return Err(Error::invalid(name("fn"), snippet(&v), "must be a string (the function name)")),
+        Some(v) => {
+            return Err(Error::invalid(
+                name("fn"),
+                snippet(&v),
+                "must be a string (the function name)",
+            ))
+        }
         None => {
             return Err(Error::invalid(
                 name("fn"),
@@ -411,12 +462,22 @@ fn parse_case(index: usize, v: Value) -> Result<Case> {
     };
     let object = |field: &str, v: Value| match v {
         Value::Object(o) => Ok(o),
-        other => Err(Error::invalid(name(field), snippet(&other), "must be a JSON object")),
+        other => Err(Error::invalid(
+            name(field),
+            snippet(&other),
+            "must be a JSON object",
+        )),
     };
     let params = m.remove("params").map(|v| object("params", v)).transpose()?;
     let input = match m.remove("input") {
         Some(v) => object("input", v)?,
-        None => return Err(Error::invalid(name("input"), "(missing)", "required (a JSON object)")),
+        None => {
+            return Err(Error::invalid(
+                name("input"),
+                "(missing)",
+                "required (a JSON object)",
+            ))
+        }
     };
     let expected = m.remove("expected").map(|v| object("expected", v)).transpose()?;
     let tolerance = m
@@ -492,8 +553,9 @@ fn push_key(out: &mut String, k: &str) {
     out.push_str(": ");
 }
 
-fn is_scalar(v: &Value) -> bool {
-    !matches!(v, Value::Array(_) | Value::Object(_))
+/// Numbers, booleans and null: lists of these are written on one line (lists of strings are not).
+fn is_inline(v: &Value) -> bool {
+    matches!(v, Value::Number(_) | Value::Bool(_) | Value::Null)
 }
 
 fn write_pairs(out: &mut String, pairs: &[(&str, Value)], indent: usize) {
@@ -512,14 +574,14 @@ fn write_pairs(out: &mut String, pairs: &[(&str, Value)], indent: usize) {
     out.push('}');
 }
 
-/// Pretty-print `v` at `indent`: objects one key per line, arrays of scalars on one line.
+/// Pretty-print `v` at `indent`: objects one key per line, lists of numbers on one line.
 fn write_value(out: &mut String, v: &Value, indent: usize) {
     match v {
         Value::Object(m) => {
             let pairs: Vec<(&str, Value)> = m.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
             write_pairs(out, &pairs, indent);
         }
-        Value::Array(a) if a.iter().all(is_scalar) => {
+        Value::Array(a) if a.iter().all(is_inline) => {
             out.push('[');
             for (i, x) in a.iter().enumerate() {
                 if i > 0 {
@@ -556,7 +618,8 @@ mod tests {
 
     #[test]
     fn pretty_output_is_valid_json_with_inline_number_lists() {
-        let v: Value = serde_json::from_str(r#"{"a": [[1, 2.5], [3, -0.0]], "b": {"c": "x\"y"}, "d": []}"#).unwrap();
+        let v: Value =
+            serde_json::from_str(r#"{"a": [[1, 2.5], [3, -0.0]], "b": {"c": "x\"y"}, "d": []}"#).unwrap();
         let mut s = String::new();
         write_value(&mut s, &v, 0);
         assert!(s.contains("[1, 2.5]"), "{s}");

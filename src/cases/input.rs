@@ -118,11 +118,19 @@ impl<'a> Fields<'a> {
             _ => "a list of rows of numbers".to_string(),
         };
         let Value::Array(a) = v else {
-            return Err(self.error(path, snippet(v), format!("expected {shape}, got {}", type_name(v))));
+            return Err(self.error(
+                path,
+                snippet(v),
+                format!("expected {shape}, got {}", type_name(v)),
+            ));
         };
         if let Some(r) = rows {
             if a.len() != r {
-                return Err(self.error(path, snippet(v), format!("expected {shape}, got {} rows", a.len())));
+                return Err(self.error(
+                    path,
+                    snippet(v),
+                    format!("expected {shape}, got {} rows", a.len()),
+                ));
             }
         }
         let mut out = Vec::with_capacity(a.len());
@@ -213,7 +221,13 @@ impl<'a> Fields<'a> {
 
     /// `key` as one of the named `options` (a JSON string), `default` when absent.
     pub fn choice<T: Copy>(&self, key: &str, options: &[(&str, T)], default: T) -> Result<T> {
-        let names = || options.iter().map(|(n, _)| format!("\"{n}\"")).collect::<Vec<_>>().join(", ");
+        let names = || {
+            options
+                .iter()
+                .map(|(n, _)| format!("\"{n}\""))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         match self.get(key) {
             None => Ok(default),
             Some(Value::String(s)) => options
@@ -286,7 +300,7 @@ pub struct SimpleCase {
 pub struct QuaternionCase {
     /// Rigid-body parameters of `params.set`.
     pub body: Body,
-    /// Options (`Cw`, ρ of the set, `params.rotation_damping_surface`).
+    /// Options (`params.gravity`, `Cw` and ρ of the set, `params.rotation_damping_surface`).
     pub options: QuaternionOptions,
     /// `input.torque_B`, `input.force_B`.
     pub wrench: Wrench,
@@ -375,7 +389,10 @@ pub fn prepare(case: &Case) -> Result<Prepared> {
             return Err(Error::invalid(
                 format!("case '{}': unchecked_outputs[{i}]", case.id),
                 format!("\"{name}\""),
-                format!("not an output of {function} (outputs: {})", output_names(function)),
+                format!(
+                    "not an output of {function} (outputs: {})",
+                    output_names(function)
+                ),
             ));
         }
     }
@@ -480,11 +497,14 @@ pub fn parse_input(case: &Case, function: Function) -> Result<CaseInput> {
             })))
         }
         Function::RigidBodyQuaternion => {
-            params.check_keys(&["set", "rotation_damping_surface"])?;
+            params.check_keys(&["set", "gravity", "rotation_damping_surface"])?;
             input.check_keys(&["torque_B", "force_B", "x_W", "v_B", "q_W", "omega_B", "t", "dt"])?;
             let set = params.choice("set", &BodySet::OPTIONS, BodySet::Crazyflie)?;
             let (cw, air_density) = set.drag();
+            // The original hard-codes (0, 0, −9.81) here; `gravity` is accepted as for
+            // rigid_body_simple (the Julia harness refuses any other value).
             let options = QuaternionOptions {
+                gravity_w: params.vec3_or("gravity", GRAVITY_W)?,
                 cw,
                 air_density,
                 rotation_damping_surface: params.vec3_or("rotation_damping_surface", Vec3::zeros())?,
@@ -546,7 +566,10 @@ pub fn parse_expected(case_id: &str, function: Function, map: &Map<String, Value
             return Err(fields.error(
                 key,
                 snippet(v),
-                format!("not an output of {function} (outputs: {})", output_names(function)),
+                format!(
+                    "not an output of {function} (outputs: {})",
+                    output_names(function)
+                ),
             ));
         };
         let value = match kind {

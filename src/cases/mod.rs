@@ -220,7 +220,11 @@ pub fn replay(file: &CaseFile, origin: &str, report: &mut Report) -> Result<()> 
         let outcome = match prepare(case).map_err(|e| format::at(origin, e))? {
             Prepared::UnknownFunction(name) => CaseOutcome::unknown(name),
             Prepared::Unsupported(f) => CaseOutcome::unsupported(f),
-            Prepared::Ready { function, input, expected } => match expected {
+            Prepared::Ready {
+                function,
+                input,
+                expected,
+            } => match expected {
                 None => CaseOutcome::missing_expected(function),
                 Some(want) => {
                     let got = evaluate(&input).map_err(|e| format::at(origin, in_case(&case.id, e)))?;
@@ -284,7 +288,8 @@ pub fn emit(file: &CaseFile, opt: EmitOptions) -> Result<CaseFile> {
     let previous = out.source.take();
     out.source = Some(rust_source());
     if let Some(prev) = previous {
-        out.extra.insert("input_source".into(), serde_json::Value::String(prev));
+        out.extra
+            .insert("input_source".into(), serde_json::Value::String(prev));
     }
     Ok(out)
 }
@@ -300,7 +305,11 @@ pub fn rust_source() -> String {
 /// Prefix an error with the case it happened in (if it does not name it already).
 fn in_case(id: &str, e: Error) -> Error {
     match e {
-        Error::Invalid { field, value, allowed } if !field.starts_with("case '") => Error::Invalid {
+        Error::Invalid {
+            field,
+            value,
+            allowed,
+        } if !field.starts_with("case '") => Error::Invalid {
             field: format!("case '{id}': {field}"),
             value,
             allowed,

@@ -14,17 +14,48 @@
 use super::format::{Case, CaseFile};
 use super::input::BodySet;
 use super::Function;
-use crate::params::VtolParams;
+use crate::params::{Coefficients, VtolParams};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Map, Value};
 
-/// What [`random_cases_with`] draws besides the single-call functions.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+/// What [`random_cases_with`] draws. The default ([`RandomOptions::mixed`]) varies every switch;
+/// a Julia checkout has gravity and thrust coefficients hard-coded, so `flyonic parity` fixes them.
+///
+/// Fixing a switch never changes the other inputs: its draw still happens and is overridden.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RandomOptions {
     /// Also draw `env_rollout` cases. HOOK(env_rollout): the environments module adds the
     /// generator; until then this flag adds no cases.
     pub include_rollouts: bool,
+    /// `params.gravity` of every `rigid_body_simple` case; `None`: a mix of absent (the default
+    /// −9.81), `[0, 0, 0]` and `[0, 0, −9.81]`. (`rigid_body_quaternion` cases never set it: the
+    /// original hard-codes −9.81 there.)
+    pub gravity: Option<[f64; 3]>,
+    /// `params.coefficients` of every `crazyflie_model` case; `None`: a mix of absent,
+    /// `"corrected"` and `"uncorrected"`.
+    pub coefficients: Option<Coefficients>,
+    /// Draw the parameter sets only upstream Flyonic defines (`brett_vtol3` for `vtol_model`, and
+    /// every `mc_model` case, whose `brett_simple_MC` the paper's repository lacks).
+    pub upstream_sets: bool,
+}
+
+impl RandomOptions {
+    /// Every switch varied, upstream sets included, no rollouts: what [`random_cases`] draws.
+    pub fn mixed() -> Self {
+        RandomOptions {
+            include_rollouts: false,
+            gravity: None,
+            coefficients: None,
+            upstream_sets: true,
+        }
+    }
+}
+
+impl Default for RandomOptions {
+    fn default() -> Self {
+        Self::mixed()
+    }
 }
 
 /// `n_per_fn` random input-only cases of every single-call function, from `seed`.
@@ -39,14 +70,14 @@ pub fn random_cases_with(n_per_fn: usize, seed: u64, opt: &RandomOptions) -> Cas
         env!("CARGO_PKG_VERSION")
     )));
     for (index, f) in Function::ALL.into_iter().enumerate() {
-        if f == Function::EnvRollout && !opt.include_rollouts {
+        if (f == Function::EnvRollout && !opt.include_rollouts) || (f == Function::McModel && !opt.upstream_sets) {
             continue;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(index as u64 + 1);
         for k in 1..=n_per_fn {
             let id = format!("{}-{k:03}", f.name());
-            if let Some(case) = random_case(f, id, &mut rng) {
+            if let Some(case) = random_case(f, id, &mut rng, opt) {
                 file.cases.push(case);
             }
         }
@@ -54,15 +85,27 @@ pub fn random_cases_with(n_per_fn: usize, seed: u64, opt: &RandomOptions) -> Cas
     file
 }
 
-fn random_case(f: Function, id: String, rng: &mut ChaCha8Rng) -> Option<Case> {
+fn random_case(f: Function, id: String, rng: &mut ChaCha8Rng, opt: &RandomOptions) -> Option<Case> {
     let (params, input) = match f {
         Function::CrazyflieModel => {
-            let params = pick(rng, &[None, Some("corrected"), Some("uncorrected")])
-                .map(|c| obj(json!({ "coefficients": c })));
-            (params, obj(json!({ "pwm": uniforms::<4>(rng, -5000.0, 70000.0) })))
+            let mut c = pick(rng, &[None, Some("corrected"), Some("uncorrected")]);
+            if let Some(fixed) = opt.coefficients {
+                c = Some(match fixed {
+                    Coefficients::Corrected => "corrected",
+                    Coefficients::Uncorrected => "uncorrected",
+                });
+            }
+            let params = c.map(|c| obj(json!({ "coefficients": c })));
+            (
+                params,
+                obj(json!({ "pwm": uniforms::<4>(rng, -5000.0, 70000.0) })),
+            )
         }
         Function::VtolModel => {
-            let set = pick(rng, &[None, Some("eth_vtol"), Some("brett_vtol3")]);
+            let mut set = pick(rng, &[None, Some("eth_vtol"), Some("brett_vtol3")]);
+            if !opt.upstream_sets && set == Some("brett_vtol3") {
+                set = Some("eth_vtol");
+            }
             let p = if set == Some("brett_vtol3") {
                 VtolParams::brett_vtol3()
             } else {
@@ -102,17 +145,12 @@ fn random_case(f: Function, id: String, rng: &mut ChaCha8Rng) -> Option<Case> {
             if let Some(s) = set_name {
                 params.insert("set".into(), json!(s));
             }
-            match rng.random_range(0..4) {
-                0 => {}
-                1 => {
-                    params.insert("gravity".into(), json!([0.0, 0.0, 0.0]));
-                }
-                2 => {
-                    params.insert("gravity".into(), json!([0.0, 0.0, -9.81]));
-                }
-                _ => {
-                    params.insert("gravity".into(), json!(uniforms::<3>(rng, -10.0, 10.0)));
-                }
+            let mut gravity = pick(rng, &[None, Some([0.0, 0.0, 0.0]), Some([0.0, 0.0, -9.81])]);
+            if opt.gravity.is_some() {
+                gravity = opt.gravity;
+            }
+            if let Some(g) = gravity {
+                params.insert("gravity".into(), json!(g));
             }
             let mut input = rigid_inputs(rng, set);
             input.insert("R_W".into(), json!(rotation_rows(&unit_quaternion(rng))));
@@ -126,7 +164,10 @@ fn random_case(f: Function, id: String, rng: &mut ChaCha8Rng) -> Option<Case> {
             }
             // Only eth_vtol_param has Cw and air_density; the damping surface is drawn for it only.
             if set == BodySet::EthVtol && rng.random_bool(0.5) {
-                params.insert("rotation_damping_surface".into(), json!(uniforms::<3>(rng, 0.0, 1e-5)));
+                params.insert(
+                    "rotation_damping_surface".into(),
+                    json!(uniforms::<3>(rng, 0.0, 1e-5)),
+                );
             }
             let mut input = rigid_inputs(rng, set);
             let mut q = unit_quaternion(rng);
@@ -209,7 +250,9 @@ fn body_set(rng: &mut ChaCha8Rng) -> (Option<&'static str>, BodySet) {
 fn rigid_inputs(rng: &mut ChaCha8Rng, set: BodySet) -> Map<String, Value> {
     let body = set.body();
     let j = body.inertia();
-    let torque: Vec<f64> = (0..3).map(|i| 200.0 * j[(i, i)] * uniform(rng, -1.0, 1.0)).collect();
+    let torque: Vec<f64> = (0..3)
+        .map(|i| 200.0 * j[(i, i)] * uniform(rng, -1.0, 1.0))
+        .collect();
     let f_max = 3.0 * body.mass() * 9.81;
     let force = uniforms::<3>(rng, -f_max, f_max);
     let x_w = uniforms::<3>(rng, -10.0, 10.0);
@@ -233,7 +276,12 @@ fn unit_quaternion(rng: &mut ChaCha8Rng) -> [f64; 4] {
     let (u1, u2, u3): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
     let tau = std::f64::consts::TAU;
     let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-    [b * (tau * u3).cos(), a * (tau * u2).sin(), a * (tau * u2).cos(), b * (tau * u3).sin()]
+    [
+        b * (tau * u3).cos(),
+        a * (tau * u2).sin(),
+        a * (tau * u2).cos(),
+        b * (tau * u3).sin(),
+    ]
 }
 
 /// Rotations.jl `Matrix(q)` for q = [w, x, y, z], as rows:
@@ -241,9 +289,21 @@ fn unit_quaternion(rng: &mut ChaCha8Rng) -> [f64; 4] {
 fn rotation_rows(q: &[f64; 4]) -> [[f64; 3]; 3] {
     let [w, x, y, z] = *q;
     [
-        [w * w + x * x - y * y - z * z, 2.0 * (x * y - w * z), 2.0 * (x * z + y * w)],
-        [2.0 * (x * y + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x)],
-        [2.0 * (x * z - y * w), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z],
+        [
+            w * w + x * x - y * y - z * z,
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + y * w),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            w * w - x * x + y * y - z * z,
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - y * w),
+            2.0 * (y * z + w * x),
+            w * w - x * x - y * y + z * z,
+        ],
     ]
 }
 
@@ -263,6 +323,30 @@ mod tests {
             assert!(c.cases.contains(case), "{}", case.id);
         }
         assert_ne!(random_cases(3, 8), a);
+    }
+
+    #[test]
+    fn fixed_switches_keep_every_other_input() {
+        let mixed = random_cases(6, 3);
+        let opt = RandomOptions {
+            gravity: Some([0.0, 0.0, 0.0]),
+            coefficients: Some(Coefficients::Uncorrected),
+            upstream_sets: false,
+            ..RandomOptions::mixed()
+        };
+        let fixed = random_cases_with(6, 3, &opt);
+        assert!(fixed.cases.iter().all(|c| c.fn_name != "mc_model"));
+        for c in &fixed.cases {
+            let m = mixed.cases.iter().find(|m| m.id == c.id).expect("same ids");
+            assert_eq!(c.input, m.input, "{}", c.id);
+            let p = c.params.clone().unwrap_or_default();
+            match c.fn_name.as_str() {
+                "rigid_body_simple" => assert_eq!(p["gravity"], json!([0.0, 0.0, 0.0])),
+                "crazyflie_model" => assert_eq!(p["coefficients"], json!("uncorrected")),
+                "vtol_model" => assert_ne!(p.get("set"), Some(&json!("brett_vtol3"))),
+                _ => {}
+            }
+        }
     }
 
     #[test]

@@ -1,14 +1,65 @@
-//! `flyonic replay`.
+//! `flyonic replay`: evaluate reference case files in Rust and compare with their `expected`.
 
+use flyonic::cases::{self, CaseFile, EmitOptions, Report};
+use flyonic::Error;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `flyonic replay`.
+///
+/// Examples:
+///   flyonic replay validation/*.json
+///   flyonic replay --emit filled.json inputs.json     (fill in `expected` with the Rust values)
 #[derive(clap::Args)]
-pub struct ReplayArgs {}
+#[command(verbatim_doc_comment)]
+pub struct ReplayArgs {
+    /// Case files in the `flyonic-cases` JSON format (docs: validation/README.md).
+    #[arg(required = true, value_name = "FILE")]
+    files: Vec<PathBuf>,
+    /// Instead of comparing: write a copy of the single, input-only FILE to OUT with `expected`
+    /// filled in by the Rust implementation (written atomically; `source` names flyonic-rs).
+    #[arg(long, value_name = "OUT")]
+    emit: Option<PathBuf>,
+    /// Do not fail because of cases of functions the Rust port does not evaluate yet
+    /// (`env_rollout`); they are listed as SKIP.
+    #[arg(long)]
+    skip_unsupported: bool,
+}
 
-/// Run `flyonic replay`.
-pub fn run(_args: ReplayArgs) -> flyonic::Result<ExitCode> {
-    Err(flyonic::Error::Other(
-        "`flyonic replay` is not implemented yet".into(),
-    ))
+/// Run `flyonic replay`: print the per-function table; exit 1 on any mismatch, unknown function
+/// or (without `--skip-unsupported`) unsupported case.
+pub fn run(args: ReplayArgs) -> flyonic::Result<ExitCode> {
+    if let Some(out) = &args.emit {
+        let [file] = args.files.as_slice() else {
+            return Err(Error::Other(format!(
+                "--emit takes exactly one input FILE, got {}",
+                args.files.len()
+            )));
+        };
+        let input = CaseFile::read(file)?;
+        let opt = EmitOptions {
+            skip_unsupported: args.skip_unsupported,
+        };
+        let filled =
+            cases::emit(&input, opt).map_err(|e| cases::format::at(&file.display().to_string(), e))?;
+        filled.write_atomic(out)?;
+        let n = filled.cases.iter().filter(|c| c.expected.is_some()).count();
+        println!(
+            "wrote {}: {n} of {} cases with expected values from the Rust implementation",
+            out.display(),
+            filled.cases.len()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut report = Report::new();
+    for path in &args.files {
+        let file = CaseFile::read(path)?;
+        cases::replay(&file, &path.display().to_string(), &mut report)?;
+    }
+    print!("{}", report.table(args.skip_unsupported));
+    Ok(if report.passed(args.skip_unsupported) {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }

@@ -143,6 +143,7 @@ pub trait Environment: Send {
     fn body(&self) -> &RigidBodyState;
     /// The waypoint course of the episode.
     fn course(&self) -> &Course;
-    /// The projected point φ of the last step (the origin after reset, as in the original).
+    /// The projected point φ of the last step (after reset: of the start position; the original
+    /// leaves (0, 0, 0) there, which nothing reads).
     fn projected(&self) -> Vec3;
 }

@@ -29,6 +29,18 @@ pub trait VecEnvironment {
     /// Move the summaries of the episodes that ended since the last call into `out`
     /// (in env order within a step, steps in order).
     fn drain_finished(&mut self, out: &mut Vec<EpisodeSummary>);
+    /// The full internal state (every env's episode in progress and RNG stream) for an exact
+    /// `flyonic train --resume`, or `None` if this implementation cannot save it (the trainer then
+    /// resumes with fresh episodes). Added for the trainer; the default keeps existing
+    /// implementations valid.
+    fn save_state(&self) -> Option<serde_json::Value> {
+        None
+    }
+    /// Restore a state returned by [`VecEnvironment::save_state`] of an identically built env.
+    fn load_state(&mut self, state: &serde_json::Value) -> crate::Result<()> {
+        let _ = state;
+        Err(crate::Error::Other("this environment cannot restore a saved state".into()))
+    }
 }
 
 /// What a finished episode reports to the learner (spec §7.5 metrics are built from these).
@@ -46,4 +58,6 @@ pub struct EpisodeSummary {
     pub path_length: f64,
     /// The episode ended on the time limit.
     pub truncated: bool,
+    /// Why it ended (added by the env helper; `None` only for summaries built elsewhere).
+    pub end_reason: Option<crate::env::termination::EndReason>,
 }

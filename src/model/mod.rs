@@ -16,7 +16,7 @@ pub use wind::add_wind;
 
 use crate::Vec3;
 
-/// Torque `τ_B` [N·m] and force `F_B` \[N\] acting on the body, both in the body frame.
+/// Torque `τ_B` \[N·m\] and force `F_B` \[N\] acting on the body, both in the body frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Wrench {
     /// Torque in B.

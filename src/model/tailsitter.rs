@@ -18,7 +18,8 @@ pub struct Airflow {
 }
 
 impl Airflow {
-    /// From the wind-corrected body velocity.
+    /// From the wind-corrected body velocity: `α = atan2(v_z, v_x)`, `ν = sqrt(v_z² + v_x²)`
+    /// (`v_y` is ignored).
     pub fn from_velocity(v_b: &Vec3) -> Self {
         Airflow {
             angle_of_attack: v_b.z.atan2(v_b.x),

@@ -1,0 +1,129 @@
+//! Quadrotor3d (and Office): the Crazyflie 2.0 in 3D (spec §6.7, "3D random" and "3D office").
+//!
+//! Step: `pwm = 22000·a` (raw, unclipped), `crazyflie_model(pwm)`, `rigid_body_simple` with the
+//! Crazyflie body; 21 observations; episode ends below z = −1 m; fall penalty below z = 0.
+
+use super::api::BoxSpace;
+use super::config::{EnvConfig, EnvKind, NextNextAfterLast};
+use super::course::Course;
+use super::observation::{self, OBS_DIM_3D};
+use super::waypoint_env::{expect_kind, Vehicle, WaypointEnv};
+use crate::error::Result;
+use crate::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
+use crate::model::crazyflie_model;
+use crate::params::CrazyflieParams;
+use crate::Vec3;
+
+/// Raw policy output → PWM: `pwm_i = 22000 · a_i` (`scale_actions`).
+pub const PWM_PER_ACTION: f64 = 22000.0;
+
+/// The Crazyflie as an environment vehicle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quadrotor {
+    /// Motor polynomial and rigid body (the chosen coefficient set).
+    pub params: CrazyflieParams,
+}
+
+impl Quadrotor {
+    /// The raw action that makes every motor produce `m·g/4` for gravity magnitude `g`:
+    /// `a = p/22000` with `A p² + B p + C = m g / 4`, i.e. `p = (−B + sqrt(B² − 4A(C − mg/4)))/(2A)`,
+    /// clamped to [0, pwm_max] (below the thrust floor C the answer is p = 0).
+    /// Corrected set, g = 9.81: p ≈ 37288, a ≈ 1.695 (spec §2.2).
+    pub fn hover_action(&self, gravity: f64) -> f64 {
+        let k = &self.params.thrust;
+        let per_motor = self.params.body.mass() * gravity / 4.0;
+        let disc = k.b * k.b - 4.0 * k.a * (k.c - per_motor);
+        let p = if per_motor <= k.c || disc < 0.0 {
+            0.0
+        } else {
+            ((-k.b + disc.sqrt()) / (2.0 * k.a)).min(k.pwm_max)
+        };
+        p / PWM_PER_ACTION
+    }
+}
+
+impl Vehicle for Quadrotor {
+    const PLANAR: bool = false;
+    const OBS_DIM: usize = OBS_DIM_3D;
+    const ACTION_DIM: usize = 4;
+    const Z_MIN: f64 = -1.0;
+    const FALL_HEIGHT: f64 = 0.0;
+    const OBS_NAMES: &'static [&'static str] = &observation::NAMES_3D;
+    const ACTION_NAMES: &'static [&'static str] = &["motor 1", "motor 2", "motor 3", "motor 4"];
+
+    fn from_config(cfg: &EnvConfig) -> Result<Self> {
+        expect_kind(cfg, &[EnvKind::Quadrotor3d, EnvKind::Office], "Quadrotor3d")?;
+        Ok(Quadrotor {
+            params: CrazyflieParams::with_coefficients(cfg.coefficients),
+        })
+    }
+
+    fn action_spaces(&self) -> (BoxSpace, BoxSpace) {
+        let declared = BoxSpace {
+            low: vec![0.0; 4],
+            high: vec![1.0; 4],
+        };
+        let effective = BoxSpace {
+            low: vec![0.0; 4],
+            high: vec![self.params.thrust.pwm_max / PWM_PER_ACTION; 4],
+        };
+        (declared, effective)
+    }
+
+    /// `pwm = 22000·a`, `(τ_B, F_B) = crazyflie_model(pwm)`, then `rigid_body_simple` (time from
+    /// the integrator). The unused `vtol_add_wind` of the original is skipped (zero wind).
+    #[inline]
+    fn advance(&self, action: &[f64], s: &mut RigidBodyState, dt: f64, opt: &SimpleOptions) {
+        let pwm = [
+            action[0] * PWM_PER_ACTION,
+            action[1] * PWM_PER_ACTION,
+            action[2] * PWM_PER_ACTION,
+            action[3] * PWM_PER_ACTION,
+        ];
+        let w = crazyflie_model(&pwm, &self.params.thrust);
+        *s = rigid_body_simple(&w, s, dt, &self.params.body, opt);
+    }
+
+    /// `‖ω_B‖`.
+    #[inline]
+    fn body_rate_penalty(_omega_b: &Vec3, omega_norm: f64) -> f64 {
+        omega_norm
+    }
+
+    #[inline]
+    fn observe(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last: NextNextAfterLast) {
+        observation::write_3d(obs, s, course, after_last);
+    }
+}
+
+/// The Crazyflie environment: Quadrotor3d with [`EnvConfig::quadrotor3d`], Office with
+/// [`EnvConfig::office`] (the same code, one configuration apart).
+pub type Quadrotor3d = WaypointEnv<Quadrotor>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::crazyflie_model;
+
+    #[test]
+    fn hover_action_balances_gravity() {
+        for c in [crate::params::Coefficients::Corrected, crate::params::Coefficients::Uncorrected] {
+            let q = Quadrotor {
+                params: CrazyflieParams::with_coefficients(c),
+            };
+            let a = q.hover_action(9.81);
+            let p = a * PWM_PER_ACTION;
+            let w = crazyflie_model(&[p; 4], &q.params.thrust);
+            // Total thrust = m g = 0.028 · 9.81 = 0.27468 N.
+            assert!((w.force_b.z - 0.27468).abs() < 1e-12, "{c:?}: {}", w.force_b.z);
+        }
+        let q = Quadrotor {
+            params: CrazyflieParams::crazyflie(),
+        };
+        // Spec §2.2: pwm ≈ 37288 (a ≈ 1.695) with the corrected coefficients (rounded there; the
+        // root of 2.130295e-11 p² + 1.032633e-6 p + 5.48456e-4 = 0.06867 is p = 37286.94).
+        assert!((q.hover_action(9.81) * PWM_PER_ACTION - 37286.94).abs() < 0.01);
+        assert!((q.hover_action(9.81) - 1.695).abs() < 1e-3);
+        assert_eq!(q.hover_action(0.0), 0.0);
+    }
+}

@@ -1,0 +1,363 @@
+//! N environments stepped together with auto-reset ([`VecEnvironment`]).
+//!
+//! Env i draws its waypoints from its own stream, `ChaCha8Rng::seed_from_u64(seed)` with
+//! `set_stream(i)`, so what env i does depends only on (seed, i) and its actions — never on the
+//! number of threads. With `threads > 1` the envs are split into contiguous chunks, one per thread;
+//! the calling thread steps chunk 0 and persistent workers the others (spin briefly, then park).
+//! A step of one env costs ~0.1 µs, so threads pay off only for many envs per thread; see
+//! [`MIN_ENVS_PER_THREAD`] and `docs/performance.md`.
+
+use super::config::EnvConfig;
+use super::termination::EndReason;
+use super::vector::{EpisodeSummary, VecEnvironment};
+use super::waypoint_env::{Vehicle, WaypointEnv};
+use crate::error::{Error, Result};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+
+/// [`make_vec_env`](super::make_vec_env) uses at most `n_envs / MIN_ENVS_PER_THREAD` threads:
+/// below that the hand-off between threads costs more than the stepping it shares.
+pub const MIN_ENVS_PER_THREAD: usize = 64;
+
+/// The RNG stream of env `index` under `seed`.
+pub fn env_rng(seed: u64, index: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(index as u64);
+    rng
+}
+
+struct Slot<V: Vehicle> {
+    env: WaypointEnv<V>,
+    rng: ChaCha8Rng,
+}
+
+/// A contiguous range of envs with its own input/output buffers.
+struct Chunk<V: Vehicle> {
+    slots: Vec<Slot<V>>,
+    actions: Vec<f64>,
+    obs: Vec<f64>,
+    rewards: Vec<f64>,
+    dones: Vec<bool>,
+    truncated: Vec<bool>,
+    finished: Vec<EpisodeSummary>,
+}
+
+impl<V: Vehicle> Chunk<V> {
+    fn reset(&mut self) {
+        let od = V::OBS_DIM;
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            let obs = reset_slot(slot);
+            self.obs[i * od..(i + 1) * od].copy_from_slice(obs);
+        }
+    }
+
+    fn step(&mut self) {
+        let (od, ad) = (V::OBS_DIM, V::ACTION_DIM);
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            let out = slot.env.step_lenient(&self.actions[i * ad..(i + 1) * ad]);
+            self.rewards[i] = out.reward;
+            self.dones[i] = out.done();
+            self.truncated[i] = out.truncated;
+            if out.done() {
+                let info = slot.env.current_info();
+                self.finished.push(EpisodeSummary {
+                    episode_return: info.episode_return,
+                    length: info.steps,
+                    success: info.completion_time.is_some(),
+                    t_end: info.t,
+                    path_length: info.path_length,
+                    truncated: out.truncated,
+                    end_reason: out.end,
+                });
+                reset_slot(slot);
+            }
+            self.obs[i * od..(i + 1) * od].copy_from_slice(slot.env.obs());
+        }
+    }
+}
+
+fn reset_slot<V: Vehicle>(slot: &mut Slot<V>) -> &[f64] {
+    // The config was validated and a first reset succeeded at construction; a generator then
+    // draws a zero-length segment with probability 0 (16 redraws are tried).
+    slot.env
+        .reset_from(&mut slot.rng)
+        .expect("reset of a validated environment config cannot fail")
+}
+
+/// What the workers are asked to do.
+const CMD_STEP: u64 = 0;
+const CMD_RESET: u64 = 1;
+
+struct Shared {
+    /// Incremented once per command; bit 0 of `command` says which.
+    epoch: AtomicU64,
+    command: AtomicU64,
+    finished_workers: AtomicUsize,
+    stop: AtomicBool,
+}
+
+struct Pool {
+    shared: Arc<Shared>,
+    workers: Vec<JoinHandle<()>>,
+}
+
+/// Busy-wait iterations before a worker parks.
+const SPIN: u32 = 20_000;
+
+fn worker_loop<V: Vehicle>(shared: Arc<Shared>, chunk: Arc<Mutex<Chunk<V>>>) {
+    let mut seen = 0u64;
+    loop {
+        let mut spins = 0u32;
+        loop {
+            if shared.stop.load(Ordering::Acquire) {
+                return;
+            }
+            if shared.epoch.load(Ordering::Acquire) != seen {
+                break;
+            }
+            if spins < SPIN {
+                spins += 1;
+                std::hint::spin_loop();
+            } else {
+                std::thread::park();
+            }
+        }
+        seen = shared.epoch.load(Ordering::Acquire);
+        let cmd = shared.command.load(Ordering::Acquire);
+        {
+            let mut c = lock(&chunk);
+            if cmd == CMD_RESET {
+                c.reset();
+            } else {
+                c.step();
+            }
+        }
+        shared.finished_workers.fetch_add(1, Ordering::AcqRel);
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    // A worker panicking inside a step would poison the chunk; the data is still consistent per
+    // env (each env is stepped by one thread), so recover the guard.
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The vectorised environment.
+pub struct VecEnv<V: Vehicle> {
+    n: usize,
+    chunks: Vec<Arc<Mutex<Chunk<V>>>>,
+    starts: Vec<usize>,
+    pool: Option<Pool>,
+    finished: Vec<EpisodeSummary>,
+}
+
+impl<V: Vehicle> VecEnv<V> {
+    /// `n_envs` environments of `cfg`, env i seeded with stream i of `seed`, stepped on exactly
+    /// `threads` threads (≥ 1, at most `n_envs`). Every env is reset once here (which also
+    /// checks that the config yields a valid course).
+    pub fn new(cfg: &EnvConfig, n_envs: usize, seed: u64, threads: usize) -> Result<Self> {
+        if n_envs == 0 {
+            return Err(Error::invalid("n_envs", n_envs, "must be >= 1"));
+        }
+        if threads == 0 || threads > n_envs {
+            return Err(Error::invalid(
+                "threads",
+                threads,
+                format!("must be in 1..={n_envs} (one env per thread at least)"),
+            ));
+        }
+        let proto = WaypointEnv::<V>::new(cfg)?;
+        let mut slots = Vec::with_capacity(n_envs);
+        for i in 0..n_envs {
+            let mut slot = Slot {
+                env: proto.clone(),
+                rng: env_rng(seed, i),
+            };
+            slot.env.reset_from(&mut slot.rng)?;
+            // Start again from the beginning of the stream so that reset_all draws the first course.
+            slot.rng = env_rng(seed, i);
+            slots.push(slot);
+        }
+        let mut chunks = Vec::with_capacity(threads);
+        let mut starts = Vec::with_capacity(threads);
+        let mut rest = slots.into_iter();
+        let mut start = 0;
+        for t in 0..threads {
+            let len = n_envs / threads + usize::from(t < n_envs % threads);
+            let slots: Vec<Slot<V>> = rest.by_ref().take(len).collect();
+            let n_cap = slots.len();
+            starts.push(start);
+            start += len;
+            chunks.push(Arc::new(Mutex::new(Chunk {
+                slots,
+                actions: vec![0.0; n_cap * V::ACTION_DIM],
+                obs: vec![0.0; n_cap * V::OBS_DIM],
+                rewards: vec![0.0; n_cap],
+                dones: vec![false; n_cap],
+                truncated: vec![false; n_cap],
+                finished: Vec::with_capacity(n_cap),
+            })));
+        }
+        let pool = if threads > 1 {
+            let shared = Arc::new(Shared {
+                epoch: AtomicU64::new(0),
+                command: AtomicU64::new(CMD_STEP),
+                finished_workers: AtomicUsize::new(0),
+                stop: AtomicBool::new(false),
+            });
+            let mut workers = Vec::with_capacity(threads - 1);
+            for (t, chunk) in chunks.iter().enumerate().skip(1) {
+                let (s, c) = (Arc::clone(&shared), Arc::clone(chunk));
+                let handle = std::thread::Builder::new()
+                    .name(format!("flyonic-env-{t}"))
+                    .spawn(move || worker_loop::<V>(s, c))
+                    .map_err(|e| Error::Other(format!("cannot start env worker thread {t}: {e}")))?;
+                workers.push(handle);
+            }
+            Some(Pool { shared, workers })
+        } else {
+            None
+        };
+        Ok(VecEnv {
+            n: n_envs,
+            chunks,
+            starts,
+            pool,
+            finished: Vec::with_capacity(n_envs),
+        })
+    }
+
+    /// Number of threads that step the envs.
+    pub fn threads(&self) -> usize {
+        self.chunks.len()
+    }
+
+    /// Run `cmd` on every chunk: workers on theirs, this thread on chunk 0, then wait.
+    fn run(&mut self, cmd: u64) {
+        let Some(pool) = &self.pool else {
+            let mut c = lock(&self.chunks[0]);
+            if cmd == CMD_RESET {
+                c.reset();
+            } else {
+                c.step();
+            }
+            return;
+        };
+        let sh = &pool.shared;
+        sh.finished_workers.store(0, Ordering::Release);
+        sh.command.store(cmd, Ordering::Release);
+        sh.epoch.fetch_add(1, Ordering::AcqRel);
+        for w in &pool.workers {
+            w.thread().unpark();
+        }
+        {
+            let mut c = lock(&self.chunks[0]);
+            if cmd == CMD_RESET {
+                c.reset();
+            } else {
+                c.step();
+            }
+        }
+        let mut spins = 0u32;
+        while sh.finished_workers.load(Ordering::Acquire) < pool.workers.len() {
+            if spins < SPIN {
+                spins += 1;
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
+            }
+        }
+    }
+}
+
+impl<V: Vehicle> Drop for VecEnv<V> {
+    fn drop(&mut self) {
+        if let Some(pool) = self.pool.take() {
+            pool.shared.stop.store(true, Ordering::Release);
+            for w in &pool.workers {
+                w.thread().unpark();
+            }
+            for w in pool.workers {
+                let _ = w.join();
+            }
+        }
+    }
+}
+
+impl<V: Vehicle> VecEnvironment for VecEnv<V> {
+    fn num_envs(&self) -> usize {
+        self.n
+    }
+
+    fn obs_dim(&self) -> usize {
+        V::OBS_DIM
+    }
+
+    fn action_dim(&self) -> usize {
+        V::ACTION_DIM
+    }
+
+    fn reset_all(&mut self, obs: &mut [f64]) {
+        let od = V::OBS_DIM;
+        assert_eq!(obs.len(), self.n * od, "reset_all: obs buffer must hold num_envs × obs_dim values");
+        self.run(CMD_RESET);
+        for (c, &start) in self.chunks.iter().zip(&self.starts) {
+            let c = lock(c);
+            let len = c.slots.len();
+            obs[start * od..(start + len) * od].copy_from_slice(&c.obs);
+        }
+    }
+
+    fn step(
+        &mut self,
+        actions: &[f64],
+        obs: &mut [f64],
+        rewards: &mut [f64],
+        dones: &mut [bool],
+        truncated: &mut [bool],
+    ) {
+        let (n, od, ad) = (self.n, V::OBS_DIM, V::ACTION_DIM);
+        assert_eq!(actions.len(), n * ad, "step: actions must hold num_envs × action_dim values");
+        assert_eq!(obs.len(), n * od, "step: obs must hold num_envs × obs_dim values");
+        assert!(
+            rewards.len() == n && dones.len() == n && truncated.len() == n,
+            "step: rewards, dones and truncated must hold num_envs values"
+        );
+        for (c, &start) in self.chunks.iter().zip(&self.starts) {
+            let mut c = lock(c);
+            let len = c.slots.len();
+            c.actions.copy_from_slice(&actions[start * ad..(start + len) * ad]);
+        }
+        self.run(CMD_STEP);
+        for (c, &start) in self.chunks.iter().zip(&self.starts) {
+            let mut c = lock(c);
+            let len = c.slots.len();
+            obs[start * od..(start + len) * od].copy_from_slice(&c.obs);
+            rewards[start..start + len].copy_from_slice(&c.rewards);
+            dones[start..start + len].copy_from_slice(&c.dones);
+            truncated[start..start + len].copy_from_slice(&c.truncated);
+            self.finished.append(&mut c.finished);
+        }
+    }
+
+    fn drain_finished(&mut self, out: &mut Vec<EpisodeSummary>) {
+        out.append(&mut self.finished);
+    }
+}
+
+/// Count of each end reason over finished episodes (for reports).
+pub fn count_reasons(summaries: &[EpisodeSummary]) -> Vec<(EndReason, usize)> {
+    let mut counts: Vec<(EndReason, usize)> = Vec::new();
+    for s in summaries {
+        if let Some(r) = s.end_reason {
+            match counts.iter_mut().find(|(k, _)| *k == r) {
+                Some((_, c)) => *c += 1,
+                None => counts.push((r, 1)),
+            }
+        }
+    }
+    counts
+}

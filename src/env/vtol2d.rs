@@ -1,0 +1,91 @@
+//! Vtol2d: the ETH flying-wing tailsitter restricted to the world x–z plane (spec §6.7, "2D").
+//!
+//! Step: actions `[f_r, f_l]` → `vtol_model(v_B + R_Wᵀ·wind, [f_r, f_l, 0, 0])`, then the 2D
+//! restriction (spec §6.2 step 4, §10 item 5), then `rigid_body_simple`; 11 observations;
+//! episode ends below z = −5 m; fall penalty below z = −2 m; body-rate penalty `|ω_z|`.
+
+use super::api::BoxSpace;
+use super::config::{EnvConfig, EnvKind, NextNextAfterLast};
+use super::course::Course;
+use super::observation::{self, OBS_DIM_2D};
+use super::waypoint_env::{expect_kind, Vehicle, WaypointEnv};
+use crate::error::Result;
+use crate::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
+use crate::model::{add_wind, vtol_model};
+use crate::params::VtolParams;
+use crate::Vec3;
+
+/// The tailsitter in the plane as an environment vehicle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanarTailsitter {
+    /// `eth_vtol_param`.
+    pub params: VtolParams,
+}
+
+impl PlanarTailsitter {
+    /// Rotor thrust that holds the weight with the nose up: `m·g/2` per rotor, clamped to
+    /// [f_min, f_max] (0.7357500000000001 N for the ETH tailsitter at g = 9.81).
+    pub fn hover_thrust(&self, gravity: f64) -> f64 {
+        (self.params.body.mass() * gravity / 2.0).clamp(self.params.f_min, self.params.f_max)
+    }
+}
+
+impl Vehicle for PlanarTailsitter {
+    const PLANAR: bool = true;
+    const OBS_DIM: usize = OBS_DIM_2D;
+    const ACTION_DIM: usize = 2;
+    const Z_MIN: f64 = -5.0;
+    const FALL_HEIGHT: f64 = -2.0;
+    const OBS_NAMES: &'static [&'static str] = &observation::NAMES_2D;
+    const ACTION_NAMES: &'static [&'static str] = &["right rotor thrust f_r [N]", "left rotor thrust f_l [N]"];
+
+    fn from_config(cfg: &EnvConfig) -> Result<Self> {
+        expect_kind(cfg, &[EnvKind::Vtol2d], "Vtol2d")?;
+        Ok(PlanarTailsitter {
+            params: VtolParams::eth_vtol(),
+        })
+    }
+
+    fn action_spaces(&self) -> (BoxSpace, BoxSpace) {
+        let declared = BoxSpace {
+            low: vec![0.0; 2],
+            high: vec![2.0; 2],
+        };
+        let effective = BoxSpace {
+            low: vec![self.params.f_min; 2],
+            high: vec![self.params.f_max; 2],
+        };
+        (declared, effective)
+    }
+
+    /// The model sees the wind-corrected velocity *before* the restriction; then
+    /// `F_z = 0`, `τ_x = τ_y = 0`, and in the state `v_z = 0`, `ω_x = ω_y = 0`; then
+    /// `rigid_body_simple`. (The original discards the integrator's time and adds Δt later; the
+    /// value is the same `t + Δt`.)
+    #[inline]
+    fn advance(&self, action: &[f64], s: &mut RigidBodyState, dt: f64, opt: &SimpleOptions) {
+        let v_in_wind = add_wind(&s.v_b, &s.r_w, &Vec3::zeros());
+        let mut w = vtol_model(&v_in_wind, &[action[0], action[1], 0.0, 0.0], &self.params);
+        w.force_b.z = 0.0;
+        s.v_b.z = 0.0;
+        w.torque_b.x = 0.0;
+        w.torque_b.y = 0.0;
+        s.omega_b.x = 0.0;
+        s.omega_b.y = 0.0;
+        *s = rigid_body_simple(&w, s, dt, &self.params.body, opt);
+    }
+
+    /// `|ω_B,z|` (the 2D notebook's `norm(ω_B[3])`).
+    #[inline]
+    fn body_rate_penalty(omega_b: &Vec3, _omega_norm: f64) -> f64 {
+        omega_b.z.abs()
+    }
+
+    #[inline]
+    fn observe(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last: NextNextAfterLast) {
+        observation::write_2d(obs, s, course, after_last);
+    }
+}
+
+/// The 2D tailsitter environment ([`EnvConfig::vtol2d`]).
+pub type Vtol2d = WaypointEnv<PlanarTailsitter>;

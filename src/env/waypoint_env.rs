@@ -1,0 +1,469 @@
+//! The waypoint-racing environment shared by Quadrotor3d, Office and Vtol2d: reset (spec §6.1),
+//! step order (§6.2), observation (§6.3/§6.4), termination (§6.5) and reward (§6.6). The vehicle
+//! (force model, planar restriction, observation layout, thresholds) is the type parameter.
+
+use super::api::{BoxSpace, EnvSpec, Environment, Step, StepInfo};
+use super::config::{EnvConfig, EnvKind, NextNextAfterLast, StartPosition, WaypointSource};
+use super::course::{Course, Projection};
+use super::reward::{self, RewardInputs, RewardParams};
+use super::termination::{self, EndReason, Limits, TerminationInputs};
+use crate::error::{Error, Result};
+use crate::integrate::{RigidBodyState, SimpleOptions};
+use crate::Vec3;
+use rand::RngCore;
+
+/// A vehicle: its dynamics step and the parts of the environment that differ between 3D and 2D.
+pub trait Vehicle: Clone + Send + std::fmt::Debug + 'static {
+    /// Whether it flies in the world x–z plane only (every waypoint needs y = 0).
+    const PLANAR: bool;
+    /// Length of the observation.
+    const OBS_DIM: usize;
+    /// Length of the action.
+    const ACTION_DIM: usize;
+    /// The episode ends below this height [m].
+    const Z_MIN: f64;
+    /// The fall penalty is paid below this height [m].
+    const FALL_HEIGHT: f64;
+    /// Names of the observation entries.
+    const OBS_NAMES: &'static [&'static str];
+    /// Names of the action entries.
+    const ACTION_NAMES: &'static [&'static str];
+
+    /// Build from a config (already validated); errors if the kind does not fit this vehicle.
+    fn from_config(cfg: &EnvConfig) -> Result<Self>;
+    /// Declared and effective action bounds.
+    fn action_spaces(&self) -> (BoxSpace, BoxSpace);
+    /// Model + (2D restriction) + `rigid_body_simple`: advance `s` by Δt under the raw `action`.
+    fn advance(&self, action: &[f64], s: &mut RigidBodyState, dt: f64, opt: &SimpleOptions);
+    /// The body-rate measure of the reward, given `ω_B` and `‖ω_B‖`.
+    fn body_rate_penalty(omega_b: &Vec3, omega_norm: f64) -> f64;
+    /// Write the observation.
+    fn observe(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last: NextNextAfterLast);
+}
+
+/// Where an episode stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Status {
+    NotStarted,
+    Running,
+    Ended(EndReason),
+}
+
+/// What one step produced (the observation stays in the environment's buffer).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    /// Reward.
+    pub reward: f64,
+    /// Terminal condition.
+    pub terminated: bool,
+    /// Time limit only.
+    pub truncated: bool,
+    /// Reason, when the episode ended.
+    pub end: Option<EndReason>,
+}
+
+impl StepOutcome {
+    /// `terminated || truncated`.
+    pub fn done(&self) -> bool {
+        self.terminated || self.truncated
+    }
+}
+
+/// Tries to draw a non-degenerate random course before giving up.
+const MAX_DRAWS: usize = 16;
+
+/// The environment, generic over its vehicle. Use the aliases
+/// [`Quadrotor3d`](super::Quadrotor3d) and [`Vtol2d`](super::Vtol2d).
+#[derive(Debug, Clone)]
+pub struct WaypointEnv<V: Vehicle> {
+    vehicle: V,
+    cfg: EnvConfig,
+    source: WaypointSource,
+    opt: SimpleOptions,
+    reward: RewardParams,
+    limits: Limits,
+    initial: RigidBodyState,
+    start_at_first_waypoint: bool,
+    state: RigidBodyState,
+    course: Course,
+    scratch: Vec<Vec3>,
+    progress: f64,
+    progress_prev: f64,
+    projection: Projection,
+    reached_in_step: bool,
+    obs: Vec<f64>,
+    steps: usize,
+    episode_return: f64,
+    status: Status,
+}
+
+impl<V: Vehicle> WaypointEnv<V> {
+    /// Validate `cfg` and build the environment (call a reset before stepping).
+    pub fn new(cfg: &EnvConfig) -> Result<Self> {
+        cfg.validate()?;
+        let vehicle = V::from_config(cfg)?;
+        let source = cfg.waypoints.resolve()?;
+        let init = &cfg.initial;
+        let (start, start_at_first_waypoint) = match init.position {
+            StartPosition::Point(p) => (Vec3::from(p), false),
+            StartPosition::Named(_) => (Vec3::zeros(), true),
+        };
+        let initial = RigidBodyState {
+            x_w: start,
+            v_b: Vec3::from(init.velocity_b),
+            r_w: init.rotation_matrix(),
+            omega_b: Vec3::from(init.omega_b),
+            t: 0.0,
+        };
+        let n = cfg.num_waypoints + 1;
+        Ok(WaypointEnv {
+            vehicle,
+            cfg: cfg.clone(),
+            source,
+            opt: SimpleOptions {
+                gravity_w: cfg.gravity_w(),
+                orthonormalize: cfg.orthonormalize,
+            },
+            reward: RewardParams {
+                phase: cfg.phase,
+                constants: *cfg.phase_params(),
+                dt: cfg.dt,
+                r_tol: cfg.r_tol,
+                fall_height: V::FALL_HEIGHT,
+            },
+            limits: Limits {
+                z_min: V::Z_MIN,
+                time_limit: cfg.time_limit(),
+                off_path: cfg.off_path_limit,
+            },
+            initial,
+            start_at_first_waypoint,
+            state: initial,
+            course: Course::default(),
+            scratch: Vec::with_capacity(n),
+            progress: 0.0,
+            progress_prev: 0.0,
+            projection: Projection {
+                segment: 0,
+                point: Vec3::zeros(),
+                distance: 0.0,
+            },
+            reached_in_step: false,
+            obs: vec![0.0; V::OBS_DIM],
+            steps: 0,
+            episode_return: 0.0,
+            status: Status::NotStarted,
+        })
+    }
+
+    /// The vehicle (parameters).
+    pub fn vehicle(&self) -> &V {
+        &self.vehicle
+    }
+
+    /// Draw (or take) the course, then the common reset.
+    pub fn reset_from(&mut self, rng: &mut dyn RngCore) -> Result<&[f64]> {
+        let n = self.cfg.num_waypoints;
+        match &self.source {
+            WaypointSource::Fixed(points) => {
+                self.course.load(n, points, "waypoints.points")?;
+            }
+            WaypointSource::Generator(g) => {
+                let mut last = None;
+                for _ in 0..MAX_DRAWS {
+                    g.generate_into(n + 1, &mut &mut *rng, &mut self.scratch);
+                    match self.course.load(n, &self.scratch, "generated waypoints") {
+                        Ok(()) => {
+                            last = None;
+                            break;
+                        }
+                        Err(e) => last = Some(e),
+                    }
+                }
+                if let Some(e) = last {
+                    return Err(e);
+                }
+            }
+        }
+        self.restart();
+        Ok(&self.obs)
+    }
+
+    /// Reset on an explicit N + 1 point list (N = `points.len() − 1`, which also sets the time
+    /// limit N · `time_limit_per_waypoint` for this episode).
+    pub fn reset_on(&mut self, points: &[Vec3]) -> Result<&[f64]> {
+        let n = points.len().saturating_sub(1);
+        if V::PLANAR {
+            for (i, p) in points.iter().enumerate() {
+                if p.y != 0.0 {
+                    return Err(Error::invalid(
+                        format!("waypoints[{i}][1]"),
+                        p.y,
+                        "vtol2d flies in the x–z plane: every waypoint needs y = 0",
+                    ));
+                }
+            }
+        }
+        self.course.load(n, points, "waypoints")?;
+        self.restart();
+        Ok(&self.obs)
+    }
+
+    /// The common part of every reset, on the loaded course.
+    fn restart(&mut self) {
+        self.course.restart();
+        self.state = self.initial;
+        if self.start_at_first_waypoint {
+            self.state.x_w = self.course.points()[0];
+        }
+        self.limits.time_limit = self.course.n_targets() as f64 * self.cfg.time_limit_per_waypoint;
+        self.progress = 0.0;
+        self.progress_prev = 0.0;
+        // The original leaves `projected_position = (0, 0, 0)` here; nothing reads it before the
+        // first step recomputes it, so the start position's projection is kept for `info` instead.
+        self.projection = self.course.project(&self.state.x_w);
+        self.reached_in_step = false;
+        self.steps = 0;
+        self.episode_return = 0.0;
+        self.status = Status::Running;
+        V::observe(&mut self.obs, &self.state, &self.course, NextNextAfterLast::Keep);
+    }
+
+    /// One step without any check of the action or the episode status: the original's
+    /// `_step!` followed by `computeReward`, in its order (spec §6.2). Allocation-free.
+    #[inline]
+    pub fn step_unchecked(&mut self, action: &[f64]) -> StepOutcome {
+        let dt = self.cfg.dt;
+        self.vehicle.advance(action, &mut self.state, dt, &self.opt);
+        let x = self.state.x_w;
+
+        self.reached_in_step = self.course.check_arrival(&x, self.cfg.r_tol);
+        let reached_distance = if self.reached_in_step {
+            Some((x - self.course.points()[self.course.next_target() - 1]).norm())
+        } else {
+            None
+        };
+
+        self.progress_prev = self.progress;
+        self.projection = self.course.project(&x);
+        self.progress = self.course.progress(&self.projection);
+
+        V::observe(&mut self.obs, &self.state, &self.course, self.cfg.next_next_after_last);
+
+        let omega_norm = self.state.omega_b.norm();
+        let speed = self.state.v_b.norm();
+        let mut end = termination::check(
+            &self.limits,
+            &TerminationInputs {
+                body_rate: omega_norm,
+                speed,
+                height: x.z,
+                t: self.state.t,
+                off_path: self.projection.distance,
+                complete: self.course.complete(),
+            },
+        );
+        let reward = reward::reward(
+            &self.reward,
+            &RewardInputs {
+                speed,
+                off_path: self.projection.distance,
+                progress: self.progress,
+                progress_prev: self.progress_prev,
+                norm_way: self.course.norm_way(),
+                reached_distance,
+                body_rate: V::body_rate_penalty(&self.state.omega_b, omega_norm),
+                height: x.z,
+            },
+        );
+        if end.done && !(self.state.is_finite() && self.obs.iter().all(|v| v.is_finite())) {
+            end.terminated = true;
+            end.truncated = false;
+            end.reason = Some(EndReason::NonFinite);
+        }
+        self.steps += 1;
+        self.episode_return += reward;
+        if let Some(r) = end.reason {
+            self.status = Status::Ended(r);
+        }
+        StepOutcome {
+            reward,
+            terminated: end.terminated,
+            truncated: end.truncated,
+            end: end.reason,
+        }
+    }
+
+    /// Check an action: right length, every entry finite.
+    pub fn check_action(&self, action: &[f64]) -> Result<()> {
+        if action.len() != V::ACTION_DIM {
+            return Err(Error::invalid(
+                "action",
+                format!("{} values", action.len()),
+                format!("must have {} values ({})", V::ACTION_DIM, V::ACTION_NAMES.join(", ")),
+            ));
+        }
+        for (i, a) in action.iter().enumerate() {
+            if !a.is_finite() {
+                return Err(Error::invalid(
+                    format!("action[{i}] ({})", V::ACTION_NAMES[i]),
+                    a,
+                    "must be a finite number",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The vectorised path: a non-finite action ends the episode (reason `InvalidAction`, reward
+    /// 0) without stepping; a non-finite reward is replaced by 0 (the episode then ends as
+    /// `NonFinite`). Never leaves a non-finite observation behind when it reports `done = false`.
+    #[inline]
+    pub fn step_lenient(&mut self, action: &[f64]) -> StepOutcome {
+        if !action.iter().all(|a| a.is_finite()) {
+            self.status = Status::Ended(EndReason::InvalidAction);
+            self.reached_in_step = false;
+            self.steps += 1;
+            return StepOutcome {
+                reward: 0.0,
+                terminated: true,
+                truncated: false,
+                end: Some(EndReason::InvalidAction),
+            };
+        }
+        let mut out = self.step_unchecked(action);
+        if !out.reward.is_finite() {
+            self.episode_return -= out.reward;
+            self.episode_return = if self.episode_return.is_finite() {
+                self.episode_return
+            } else {
+                0.0
+            };
+            out.reward = 0.0;
+            out.terminated = true;
+            out.truncated = false;
+            out.end = Some(EndReason::NonFinite);
+            self.status = Status::Ended(EndReason::NonFinite);
+        }
+        out
+    }
+
+    /// The observation buffer.
+    pub fn obs(&self) -> &[f64] {
+        &self.obs
+    }
+
+    /// The current `info`.
+    pub fn current_info(&self) -> StepInfo {
+        let end = match self.status {
+            Status::Ended(r) => Some(r),
+            _ => None,
+        };
+        StepInfo {
+            t: self.state.t,
+            steps: self.steps,
+            reached: self.course.reached_count(),
+            n_targets: self.course.n_targets(),
+            reached_in_step: self.reached_in_step,
+            progress: self.progress,
+            path_length: self.course.norm_way(),
+            speed: self.state.v_b.norm(),
+            off_path: self.projection.distance,
+            episode_return: self.episode_return,
+            completion_time: if self.course.complete() && self.course.n_targets() > 0 {
+                Some(self.state.t)
+            } else {
+                None
+            },
+            end,
+        }
+    }
+
+    fn status_error(&self) -> Error {
+        match self.status {
+            Status::NotStarted => Error::Other("the environment has not been reset yet; call reset first".into()),
+            Status::Ended(r) => Error::Other(format!(
+                "the episode has ended ({r}) after {} steps; call reset to start a new one",
+                self.steps
+            )),
+            Status::Running => Error::Other("episode is running".into()),
+        }
+    }
+}
+
+impl<V: Vehicle> Environment for WaypointEnv<V> {
+    fn spec(&self) -> EnvSpec {
+        let (declared, effective) = self.vehicle.action_spaces();
+        EnvSpec {
+            kind: self.cfg.env,
+            observation_space: BoxSpace::unbounded(V::OBS_DIM),
+            action_space: declared,
+            effective_action_space: effective,
+            observation_names: V::OBS_NAMES,
+            action_names: V::ACTION_NAMES,
+        }
+    }
+
+    fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+
+    fn reset(&mut self, rng: &mut dyn RngCore) -> Result<&[f64]> {
+        self.reset_from(rng)
+    }
+
+    fn reset_with_waypoints(&mut self, waypoints: &[Vec3]) -> Result<&[f64]> {
+        self.reset_on(waypoints)
+    }
+
+    fn step(&mut self, action: &[f64]) -> Result<Step<'_>> {
+        if self.status != Status::Running {
+            return Err(self.status_error());
+        }
+        self.check_action(action)?;
+        let out = self.step_unchecked(action);
+        Ok(Step {
+            obs: &self.obs,
+            reward: out.reward,
+            terminated: out.terminated,
+            truncated: out.truncated,
+            info: self.current_info(),
+        })
+    }
+
+    fn observation(&self) -> &[f64] {
+        &self.obs
+    }
+
+    fn info(&self) -> StepInfo {
+        self.current_info()
+    }
+
+    fn body(&self) -> &RigidBodyState {
+        &self.state
+    }
+
+    fn course(&self) -> &Course {
+        &self.course
+    }
+
+    fn projected(&self) -> Vec3 {
+        self.projection.point
+    }
+}
+
+/// Check that `cfg` names one of `kinds` (for the vehicle constructors).
+pub(crate) fn expect_kind(cfg: &EnvConfig, kinds: &[EnvKind], vehicle: &str) -> Result<()> {
+    if kinds.contains(&cfg.env) {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "env",
+            cfg.env.name(),
+            format!(
+                "the {vehicle} environment takes env = {}",
+                kinds.iter().map(|k| format!("\"{}\"", k.name())).collect::<Vec<_>>().join(" or ")
+            ),
+        ))
+    }
+}

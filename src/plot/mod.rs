@@ -1,0 +1,3 @@
+//! Plots written as plain SVG.
+
+pub mod trajectory;

@@ -1,0 +1,28 @@
+//! Environment throughput (not a test: run it by hand, numbers go to `docs/performance.md`):
+//!
+//! ```text
+//! cargo test --release --test env_bench -- --ignored --nocapture
+//! ```
+//! (`flyonic bench` prints the same measurements.) No timing is asserted.
+
+#[test]
+#[ignore = "benchmark; run by hand with --release --ignored --nocapture"]
+fn env_steps_per_second() {
+    let steps = std::env::var("FLYONIC_BENCH_STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20_000_000u64);
+    for (label, t) in flyonic::env::bench::standard(steps).unwrap() {
+        println!("{label}  {:>12.0} steps/s  ({} steps in {:.3} s)", t.per_second(), t.steps, t.seconds);
+    }
+}
+
+#[test]
+#[ignore = "benchmark; run by hand with --release --ignored --nocapture"]
+fn env_single_only() {
+    let cfg = flyonic::env::EnvConfig::quadrotor3d();
+    let p = flyonic::bench::crazyflie_physics(20_000_000);
+    println!("physics only {:>12.0} steps/s", p.per_second());
+    let t = flyonic::env::bench::quadrotor3d_single(&cfg, 20_000_000).unwrap();
+    println!("single env   {:>12.0} steps/s", t.per_second());
+}
