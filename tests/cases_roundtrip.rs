@@ -15,7 +15,11 @@ fn temp_dir(name: &str) -> PathBuf {
 #[test]
 fn random_file_round_trips_through_emit_and_replay() {
     let inputs = cases::random_cases(15, 42);
-    let n_fns = Function::ALL.iter().filter(|f| f.is_supported()).count();
+    // random_cases draws the single-call functions; env_rollout cases come with include_rollouts.
+    let n_fns = Function::ALL
+        .iter()
+        .filter(|f| f.is_supported() && **f != Function::EnvRollout)
+        .count();
     assert_eq!(inputs.cases.len(), 15 * n_fns);
     assert!(inputs.cases.iter().all(|c| c.expected.is_none()));
 
@@ -67,6 +71,31 @@ fn random_file_round_trips_through_emit_and_replay() {
         .to_string();
     assert!(msg.contains("never overwrites"), "{msg}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// validation/inputs/random.json is the input-only file for the Julia recorder (julia/record.jl);
+/// it must be what the generator draws, and it must round-trip through emit and replay.
+#[test]
+fn committed_random_inputs_match_the_generator_and_round_trip() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/inputs/random.json");
+    let file = CaseFile::read(&path).unwrap();
+    assert!(
+        file == cases::random_cases(20, 1),
+        "validation/inputs/random.json is stale; regenerate it with `flyonic parity --write-inputs \
+         validation/inputs/random.json --cases 20 --seed 1 --gravity mixed --coefficients mixed --upstream-sets`"
+    );
+    let mut fns: Vec<&str> = file.cases.iter().map(|c| c.fn_name.as_str()).collect();
+    fns.dedup();
+    let supported: Vec<&str> = Function::ALL
+        .iter()
+        .filter(|f| f.is_supported() && **f != Function::EnvRollout)
+        .map(|f| f.name())
+        .collect();
+    assert_eq!(fns, supported, "random cases of every function");
+    let filled = cases::emit(&file, EmitOptions::default()).unwrap();
+    let mut report = Report::new();
+    cases::replay(&filled, "random.json", &mut report).unwrap();
+    assert!(report.passed(false), "\n{}", report.table(false));
 }
 
 #[test]
@@ -136,9 +165,15 @@ fn cli_emit_then_replay() {
     let inputs = dir.join("inputs.json");
     let filled = dir.join("filled.json");
     let (i, f) = (inputs.to_str().unwrap(), filled.to_str().unwrap());
-    let (code, stdout, stderr) = flyonic(&["parity", "--write-inputs", i, "--cases", "5", "--seed", "9"]);
+    let mixed = ["--gravity", "mixed", "--coefficients", "mixed", "--upstream-sets"];
+    let mut args = vec!["parity", "--write-inputs", i, "--cases", "5", "--seed", "9"];
+    args.extend(mixed);
+    let (code, stdout, stderr) = flyonic(&args);
     assert_eq!(code, Some(0), "{stdout}{stderr}");
-    assert_eq!(CaseFile::read(&inputs).unwrap(), cases::random_cases(5, 9));
+    assert!(
+        CaseFile::read(&inputs).unwrap() == cases::random_cases(5, 9),
+        "not random_cases(5, 9)"
+    );
 
     // Replaying an input-only file fails: nothing to compare.
     let (code, stdout, _) = flyonic(&["replay", i]);

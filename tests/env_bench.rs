@@ -13,7 +13,12 @@ fn env_steps_per_second() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(20_000_000u64);
     for (label, t) in flyonic::env::bench::standard(steps).unwrap() {
-        println!("{label}  {:>12.0} steps/s  ({} steps in {:.3} s)", t.per_second(), t.steps, t.seconds);
+        println!(
+            "{label}  {:>12.0} steps/s  ({} steps in {:.3} s)",
+            t.per_second(),
+            t.steps,
+            t.seconds
+        );
     }
 }
 
@@ -25,4 +30,16 @@ fn env_single_only() {
     println!("physics only {:>12.0} steps/s", p.per_second());
     let t = flyonic::env::bench::quadrotor3d_single(&cfg, 20_000_000).unwrap();
     println!("single env   {:>12.0} steps/s", t.per_second());
+}
+
+#[test]
+#[ignore = "benchmark; run by hand with --release --ignored --nocapture"]
+fn env_vec_only() {
+    let cfg = flyonic::env::EnvConfig::quadrotor3d();
+    let threads: usize = std::env::var("FLYONIC_BENCH_THREADS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let t = flyonic::env::bench::quadrotor3d_vec(&cfg, 8, threads, 2_000_000).unwrap();
+    println!("vec env 8 x {threads} threads {:>12.0} steps/s", t.per_second());
 }

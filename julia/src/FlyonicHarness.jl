@@ -18,6 +18,9 @@ Two things are hard-coded inside Flyonic and therefore cannot be switched by a c
 * the Förster thrust coefficients inside `crazyflie_model`. The harness classifies them
   (corrected `1e-x` or uncorrected `10e-x`) and refuses a case asking for the other set.
 
+Such refusals (and cases needing a parameter set the checkout lacks) carry the message prefix
+`not comparable:`, which `flyonic parity` counts as skipped instead of failed.
+
 Interface used by `record.jl` and by the Rust `parity` command (through jlrs):
 
     load_flyonic!(dir::AbstractString = ENV["FLYONIC_DIR"]) -> String   # returns source_string()
@@ -133,7 +136,7 @@ function flyonic_global(c::Checkout, name::Symbol)
         return Base.invokelatest(getfield, c.mod, name)
     catch err
         err isa UndefVarError || rethrow()
-        error("this Flyonic checkout defines no `$name`$(get(MISSING_HINTS, name, ""))")
+        error("not comparable: this Flyonic checkout defines no `$name`$(get(MISSING_HINTS, name, ""))")
     end
 end
 
@@ -302,7 +305,7 @@ end
 function require_gravity(c::Checkout, name::Symbol, wanted::Vector{Float64})
     have = integrator_gravity(c, name)
     all(abs.(have .- wanted) .<= 1e-9) ||
-        error("this checkout's $name has gravity $have hard-coded; the case asks for $wanted " *
+        error("not comparable: this checkout's $name has gravity $have hard-coded; the case asks for $wanted " *
               "(edit the gravity line of src/RigidBodies.jl or change params.gravity)")
     return nothing
 end
@@ -331,7 +334,7 @@ end
 
 function require_coefficients(c::Checkout, wanted::String)
     have = crazyflie_coefficients(c)
-    have == wanted || error("this checkout's crazyflie_model has the $have thrust coefficients; " *
+    have == wanted || error("not comparable: this checkout's crazyflie_model has the $have thrust coefficients; " *
                             "the case asks for $wanted (use a checkout with them or change params.coefficients)")
     return nothing
 end

@@ -162,6 +162,7 @@ pub fn evaluate(input: &CaseInput) -> Result<Outputs> {
             o.push("projected", vec3(&p.projected));
             o.push("progress", Output::Real(path_progress(waypoints, &p)));
             o
-        } // HOOK(env_rollout): run the rollout and push observations, rewards, dones, t_end, reached.
+        }
+        CaseInput::EnvRollout(c) => super::rollout::evaluate(c)?,
     })
 }

@@ -358,7 +358,8 @@ pub enum CaseInput {
         /// `input.x_W`.
         x_w: Vec3,
     },
-    // HOOK(env_rollout): `EnvRollout(Box<RolloutCase>)`.
+    /// `env_rollout` (see [`super::rollout`]).
+    EnvRollout(Box<super::rollout::RolloutCase>),
 }
 
 /// A case after typed extraction.
@@ -534,13 +535,9 @@ pub fn parse_input(case: &Case, function: Function) -> Result<CaseInput> {
                 x_w: input.vec3("x_W")?,
             })
         }
-        // HOOK(env_rollout): parse `params` (env, phase, gravity, coefficients, off_path_limit,
-        // r_tol, next_next_after_last) and `input` (waypoints, actions) here.
-        Function::EnvRollout => Err(Error::invalid(
-            format!("case '{}': fn", case.id),
-            function.name(),
-            "not supported by the Rust implementation yet",
-        )),
+        Function::EnvRollout => Ok(CaseInput::EnvRollout(Box::new(super::rollout::parse(
+            &params, &input,
+        )?))),
     }
 }
 

@@ -9,9 +9,9 @@
 //!      ──evaluate──▶ Outputs (Rust) ──compare (Tolerance)──▶ Report (per-function table)
 //! ```
 //!
-//! * [`format`]: the file as written (every field kept, so a file round-trips unchanged);
+//! * [`format`](mod@format): the file as written (every field kept, so a file round-trips unchanged);
 //! * [`input`]: typed extraction with errors that name the case id and the field
-//!   (`invalid case 'cf-03': input.pwm = [1, 2, 3]: expected 4 numbers, got 3`);
+//!   (`invalid case 'cf-03': input.pwm = [1,2,3]: expected 4 numbers, got 3`);
 //! * [`eval`]: evaluation of a case with this crate's physics;
 //! * [`compare`]: tolerances (`|got − want| ≤ atol + rtol·|want|`) and the replay report;
 //! * [`random`]: the seeded random input-only case generator shared by the tests and
@@ -47,6 +47,7 @@ pub mod eval;
 pub mod format;
 pub mod input;
 pub mod random;
+pub mod rollout;
 
 pub use compare::{CaseOutcome, Failure, FailureKind, FunctionSummary, Report, Tolerance};
 pub use eval::{evaluate, Output, Outputs};
@@ -135,8 +136,7 @@ impl Function {
 
     /// Whether this module can evaluate the function in Rust.
     pub fn is_supported(self) -> bool {
-        // HOOK(env_rollout): true once `CaseInput::EnvRollout` exists.
-        !matches!(self, Function::EnvRollout)
+        true
     }
 
     /// The outputs of the function (the keys of `expected`), in the order of `cases-format.md`.

@@ -22,11 +22,12 @@ use serde_json::{json, Map, Value};
 /// What [`random_cases_with`] draws. The default ([`RandomOptions::mixed`]) varies every switch;
 /// a Julia checkout has gravity and thrust coefficients hard-coded, so `flyonic parity` fixes them.
 ///
-/// Fixing a switch never changes the other inputs: its draw still happens and is overridden.
+/// Fixing a switch keeps the other inputs: its draw still happens and is overridden (only the
+/// tailsitter actions of a case whose `brett_vtol3` is replaced by `eth_vtol` change, as their
+/// ranges follow the set).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RandomOptions {
-    /// Also draw `env_rollout` cases. HOOK(env_rollout): the environments module adds the
-    /// generator; until then this flag adds no cases.
+    /// Also draw `env_rollout` cases ([`super::rollout::random_case`]).
     pub include_rollouts: bool,
     /// `params.gravity` of every `rigid_body_simple` case; `None`: a mix of absent (the default
     /// −9.81), `[0, 0, 0]` and `[0, 0, −9.81]`. (`rigid_body_quaternion` cases never set it: the
@@ -70,7 +71,9 @@ pub fn random_cases_with(n_per_fn: usize, seed: u64, opt: &RandomOptions) -> Cas
         env!("CARGO_PKG_VERSION")
     )));
     for (index, f) in Function::ALL.into_iter().enumerate() {
-        if (f == Function::EnvRollout && !opt.include_rollouts) || (f == Function::McModel && !opt.upstream_sets) {
+        if (f == Function::EnvRollout && !opt.include_rollouts)
+            || (f == Function::McModel && !opt.upstream_sets)
+        {
             continue;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -200,9 +203,7 @@ fn random_case(f: Function, id: String, rng: &mut ChaCha8Rng, opt: &RandomOption
                 .collect();
             (None, obj(json!({ "waypoints": pts, "x_W": x })))
         }
-        // HOOK(env_rollout): draw env, phase, waypoints and T actions here when
-        // `RandomOptions::include_rollouts` is set.
-        Function::EnvRollout => return None,
+        Function::EnvRollout => super::rollout::random_case(rng, opt.gravity, opt.coefficients),
     };
     let mut case = Case::new(id, f.name(), input);
     case.params = params;
@@ -338,7 +339,12 @@ mod tests {
         assert!(fixed.cases.iter().all(|c| c.fn_name != "mc_model"));
         for c in &fixed.cases {
             let m = mixed.cases.iter().find(|m| m.id == c.id).expect("same ids");
-            assert_eq!(c.input, m.input, "{}", c.id);
+            let replaced_set = m.params.as_ref().and_then(|p| p.get("set")) == Some(&json!("brett_vtol3"));
+            if replaced_set {
+                assert_eq!(c.input["v_B"], m.input["v_B"], "{}", c.id);
+            } else {
+                assert_eq!(c.input, m.input, "{}", c.id);
+            }
             let p = c.params.clone().unwrap_or_default();
             match c.fn_name.as_str() {
                 "rigid_body_simple" => assert_eq!(p["gravity"], json!([0.0, 0.0, 0.0])),

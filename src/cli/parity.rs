@@ -8,14 +8,17 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `flyonic parity`.
-///
-/// Examples:
-///   flyonic parity --flyonic ~/rl-min-time-flight --cases 50 --seed 3 --record validation/julia_random.json
-///   flyonic parity --write-inputs cases.json --cases 50    (no Julia needed: input-only file)
-///   flyonic parity --write-inputs validation/inputs/random.json --cases 20 --seed 1 \
-///       --gravity mixed --coefficients mixed --upstream-sets   (= cases::random_cases(20, 1))
 #[derive(clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(after_help = "\
+Examples:
+  flyonic parity --flyonic ~/rl-min-time-flight --cases 50 --seed 3 --record recorded.json
+  flyonic parity --write-inputs cases.json --cases 50          (no Julia needed: input-only file)
+  flyonic parity --write-inputs validation/inputs/random.json --cases 20 --seed 1 \\
+      --gravity mixed --coefficients mixed --upstream-sets     (= cases::random_cases(20, 1))
+
+Without `--features julia`: write the inputs as above, fill in `expected` with
+`julia --project=julia julia/record.jl IN OUT --flyonic PATH` (see julia/README.md), then
+`flyonic replay OUT`.")]
 pub struct ParityArgs {
     /// Checkout of the original Flyonic (rl-min-time-flight); default: $FLYONIC_DIR.
     #[arg(long, value_name = "PATH")]
@@ -51,6 +54,10 @@ pub struct ParityArgs {
     /// case); the paper's repository lacks them.
     #[arg(long)]
     upstream_sets: bool,
+    /// Also draw `--cases` env_rollout cases (quadrotor3d, vtol2d, office; up to 150 steps each).
+    /// `--gravity` and `--coefficients` fix their switches too.
+    #[arg(long)]
+    rollouts: bool,
 }
 
 /// `--gravity`.
@@ -90,7 +97,7 @@ impl ParityArgs {
                 CoefficientChoice::Mixed => None,
             },
             upstream_sets: self.upstream_sets,
-            ..RandomOptions::mixed()
+            include_rollouts: self.rollouts,
         }
     }
 }
@@ -148,16 +155,38 @@ fn evaluate_in_julia(
 ) -> flyonic::Result<CaseFile> {
     flyonic::julia::with_julia(&args.harness, flyonic_dir, |session| {
         let source = session.source()?;
-        for case in &mut file.cases {
-            let text = session.evaluate_case_json(&case.to_json_string()).map_err(|e| {
-                Error::Other(format!(
-                    "evaluating case '{}' ({}) in Julia failed: {e}",
-                    case.id, case.fn_name
-                ))
-            })?;
-            let origin = format!("Julia output for case '{}'", case.id);
-            case.expected = Some(cases::format::parse_json_object(&text, &origin)?);
+        let mut kept = Vec::with_capacity(file.cases.len());
+        let mut not_comparable = 0usize;
+        for mut case in std::mem::take(&mut file.cases) {
+            match session.evaluate_case_json(&case.to_json_string()) {
+                Ok(text) => {
+                    let origin = format!("Julia output for case '{}'", case.id);
+                    case.expected = Some(cases::format::parse_json_object(&text, &origin)?);
+                    kept.push(case);
+                }
+                // The harness refuses cases this checkout cannot evaluate (gravity or thrust
+                // coefficients hard-coded otherwise, parameter set absent): skipped, not failed.
+                Err(e) if e.to_string().contains("not comparable:") => {
+                    not_comparable += 1;
+                    if not_comparable == 1 {
+                        eprintln!(
+                            "skipping cases this checkout cannot evaluate, e.g. {}: {e}",
+                            case.id
+                        );
+                    }
+                }
+                Err(e) => {
+                    return Err(Error::Other(format!(
+                        "evaluating case '{}' ({}) in Julia failed: {e}",
+                        case.id, case.fn_name
+                    )))
+                }
+            }
         }
+        if not_comparable > 0 {
+            eprintln!("{not_comparable} case(s) skipped as not comparable with this checkout");
+        }
+        file.cases = kept;
         if let Some(generator) = file.source.replace(source) {
             file.extra
                 .insert("input_source".into(), serde_json::Value::String(generator));

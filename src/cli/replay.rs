@@ -6,12 +6,16 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `flyonic replay`.
-///
-/// Examples:
-///   flyonic replay validation/*.json
-///   flyonic replay --emit filled.json inputs.json     (fill in `expected` with the Rust values)
 #[derive(clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(after_help = "\
+Examples:
+  flyonic replay validation/*.json
+  flyonic replay --emit filled.json inputs.json    fill in `expected` with the Rust values
+
+Exit status: 0 every case matches; 1 a mismatch, an unknown function, an unsupported case
+(without --skip-unsupported) or an unreadable/malformed file. Tolerance: |got - want| <=
+atol + rtol*|want|, single calls rtol 1e-12, atol 1e-15, rollouts rtol 1e-9, atol 1e-12,
+unless the case or file has a `tolerance` field (see validation/README.md).")]
 pub struct ReplayArgs {
     /// Case files in the `flyonic-cases` JSON format (docs: validation/README.md).
     #[arg(required = true, value_name = "FILE")]

@@ -34,7 +34,10 @@ impl BoxSpace {
 
     /// Whether `x` lies inside (componentwise, bounds included).
     pub fn contains(&self, x: &[f64]) -> bool {
-        x.len() == self.dim() && x.iter().zip(self.low.iter().zip(&self.high)).all(|(v, (l, h))| l <= v && v <= h)
+        x.len() == self.dim()
+            && x.iter()
+                .zip(self.low.iter().zip(&self.high))
+                .all(|(v, (l, h))| l <= v && v <= h)
     }
 }
 

@@ -52,7 +52,12 @@ pub fn quadrotor3d_single(cfg: &EnvConfig, steps: u64) -> Result<Throughput> {
 
 /// `steps_per_env` vector steps of `n_envs` Quadrotor3d envs on exactly `threads` threads
 /// ([`VecEnv::new`]); counts transitions (`n_envs · steps_per_env`).
-pub fn quadrotor3d_vec(cfg: &EnvConfig, n_envs: usize, threads: usize, steps_per_env: u64) -> Result<Throughput> {
+pub fn quadrotor3d_vec(
+    cfg: &EnvConfig,
+    n_envs: usize,
+    threads: usize,
+    steps_per_env: u64,
+) -> Result<Throughput> {
     let mut venv = VecEnv::<Quadrotor>::new(cfg, n_envs, 0, threads)?;
     let base = hover_actions(cfg)?;
     let mut obs = vec![0.0; n_envs * Quadrotor::OBS_DIM];
@@ -92,7 +97,10 @@ pub fn standard(steps: u64) -> Result<Vec<(String, Throughput)>> {
     )];
     for threads in [1, 2] {
         out.push((
-            format!("env      Quadrotor3d 8 envs (VecEnv)                 {threads} thread{}", if threads == 1 { " " } else { "s" }),
+            format!(
+                "env      Quadrotor3d 8 envs (VecEnv)                 {threads} thread{}",
+                if threads == 1 { " " } else { "s" }
+            ),
             quadrotor3d_vec(&cfg, 8, threads, steps / 8)?,
         ));
     }

@@ -124,7 +124,11 @@ impl PhaseParams {
             }
         }
         if self.v_max <= 0.0 {
-            return Err(Error::invalid(format!("{field}.v_max"), self.v_max, "must be > 0"));
+            return Err(Error::invalid(
+                format!("{field}.v_max"),
+                self.v_max,
+                "must be > 0",
+            ));
         }
         if self.v_min > self.v_max {
             return Err(Error::invalid(
@@ -275,7 +279,9 @@ impl WaypointConfig {
                         "generator = \"fixed\" needs points = [[x, y, z], ...] (N + 1 points)",
                     )
                 })?;
-                return Ok(WaypointSource::Fixed(pts.iter().map(|p| Vec3::from(*p)).collect()));
+                return Ok(WaypointSource::Fixed(
+                    pts.iter().map(|p| Vec3::from(*p)).collect(),
+                ));
             }
         };
         if self.points.is_some() {
@@ -778,7 +784,10 @@ mod tests {
             "t",
         )
         .unwrap();
-        assert!(matches!(cfg.waypoints.resolve().unwrap(), WaypointSource::Generator(_)));
+        assert!(matches!(
+            cfg.waypoints.resolve().unwrap(),
+            WaypointSource::Generator(_)
+        ));
         let cfg = EnvConfig::from_toml_str("env = \"vtol2d\"\ngravity = [0.0, 0.0, -1.62]\n", "t").unwrap();
         assert_eq!(cfg.gravity, [0.0, 0.0, -1.62]);
         assert_eq!(cfg.r_tol, 1.0);

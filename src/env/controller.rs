@@ -70,10 +70,12 @@ pub struct RandomController {
 impl RandomController {
     /// Uniform in `space`, `a_i = low_i + (high_i − low_i)·u` with u ∈ [0, 1).
     pub fn new(space: BoxSpace, seed: u64) -> Self {
-        RandomController {
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            space,
-        }
+        Self::with_rng(space, ChaCha8Rng::seed_from_u64(seed))
+    }
+
+    /// Uniform in `space`, drawing from `rng`.
+    pub fn with_rng(space: BoxSpace, rng: ChaCha8Rng) -> Self {
+        RandomController { rng, space }
     }
 }
 

@@ -50,7 +50,12 @@ impl Course {
                 ),
             ));
         }
-        check_waypoints(field, points)?;
+        let finite = points.iter().all(|p| p.iter().all(|v| v.is_finite()));
+        let distinct = points.windows(2).all(|w| (w[1] - w[0]).norm_squared() != 0.0);
+        if !(finite && distinct) {
+            // Only now build the error message (the check allocates its field names).
+            check_waypoints(field, points)?;
+        }
         self.points.clear();
         self.points.extend_from_slice(points);
         self.n_targets = n_targets;
@@ -123,16 +128,18 @@ impl Course {
     }
 
     /// The waypoint check (spec §6.2 step 6): only the current target, strict `<`, at most one
-    /// per call. Returns whether it was reached (then the next one becomes current).
+    /// per call. If it is reached, the next one becomes current and the distance
+    /// `‖x − w_reached‖` (read by the waypoint bonus) is returned.
     #[inline]
-    pub fn check_arrival(&mut self, x: &Vec3, r_tol: f64) -> bool {
-        if (x - self.points[self.next]).norm() < r_tol {
+    pub fn check_arrival(&mut self, x: &Vec3, r_tol: f64) -> Option<f64> {
+        let d = (x - self.points[self.next]).norm();
+        if d < r_tol {
             self.reached[self.next] = true;
             self.reached_count += 1;
             self.next += 1;
-            true
+            Some(d)
         } else {
-            false
+            None
         }
     }
 
@@ -141,27 +148,35 @@ impl Course {
     /// of smallest `‖x − φ_k‖` (Julia's `argmin`).
     #[inline]
     pub fn project(&self, x: &Vec3) -> Projection {
-        let mut best = Projection {
-            segment: 0,
-            point: *x,
-            distance: f64::INFINITY,
-        };
-        for k in 0..self.seg.len() {
-            let g = self.points[k];
-            let d = self.seg[k];
-            let t = ((x - g).dot(&d) / self.seg_len2[k]).clamp(0.0, 1.0);
-            let phi = g + d * t;
-            let dist = (x - phi).norm();
-            // `k == 0` keeps segment 0 even for a NaN distance, as argmin would.
-            if dist < best.distance || k == 0 {
-                best = Projection {
-                    segment: k,
-                    point: phi,
-                    distance: dist,
-                };
+        // Candidates are compared by squared distance; only when two squared distances are so
+        // close that their square roots could round to the same value are the roots compared, so
+        // the first of equal `‖x − φ‖` wins exactly as in the original.
+        let mut seg = 0;
+        let mut point = self.point_on(0, x);
+        let mut d2 = (x - point).norm_squared();
+        for k in 1..self.seg.len() {
+            let phi = self.point_on(k, x);
+            let e2 = (x - phi).norm_squared();
+            if e2 < d2 && (e2 < d2 * (1.0 - 1e-14) || e2.sqrt() < d2.sqrt()) {
+                seg = k;
+                point = phi;
+                d2 = e2;
             }
         }
-        best
+        Projection {
+            segment: seg,
+            point,
+            distance: (x - point).norm(),
+        }
+    }
+
+    /// `progress_along_line(w_k, w_{k+1}, x)`.
+    #[inline]
+    fn point_on(&self, k: usize, x: &Vec3) -> Vec3 {
+        let g = self.points[k];
+        let d = self.seg[k];
+        let t = ((x - g).dot(&d) / self.seg_len2[k]).clamp(0.0, 1.0);
+        g + d * t
     }
 
     /// The environments' progress (spec §5.2): `Σ_{i=1..k} ‖w_i − w_{i−1}‖ + ‖w_k − φ‖`.
@@ -215,15 +230,35 @@ mod tests {
         let mut c = Course::default();
         c.load(3, &pts, "w").unwrap();
         // Exactly r_tol away: not reached (strict <).
-        assert!(!c.check_arrival(&Vec3::new(0.0, 0.0, 0.5), 0.5));
+        assert!(c.check_arrival(&Vec3::new(0.0, 0.0, 0.5), 0.5).is_none());
         // Within both target 1 and target 2: only target 1 counts in this call.
-        assert!(c.check_arrival(&Vec3::new(0.0, 0.0, 1.1), 0.5));
+        let d = c.check_arrival(&Vec3::new(0.0, 0.0, 1.1), 0.5).unwrap();
+        assert!((d - 0.1).abs() < 1e-15);
         assert_eq!((c.next_target(), c.reached_count()), (2, 2));
-        assert!(c.check_arrival(&Vec3::new(0.0, 0.0, 1.1), 0.5));
+        assert!(c.check_arrival(&Vec3::new(0.0, 0.0, 1.1), 0.5).is_some());
         assert!(c.complete());
         assert_eq!(c.reached(), &[true, true, true]);
         c.restart();
         assert_eq!((c.next_target(), c.reached_count()), (1, 1));
+    }
+
+    #[test]
+    fn ties_go_to_the_first_segment() {
+        // x = (2, −1, 0) projects onto the shared vertex (1, 0, 0) of segments 0 and 1 at the same
+        // distance √2: Julia's argmin keeps segment 0 (1-based 1).
+        let pts = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(5.0, 5.0, 5.0),
+        ];
+        let mut c = Course::default();
+        c.load(3, &pts, "w").unwrap();
+        let p = c.project(&Vec3::new(2.0, -1.0, 0.0));
+        assert_eq!(p.segment, 0);
+        assert_eq!(p.point, Vec3::new(1.0, 0.0, 0.0));
+        assert_eq!(p.distance, 2f64.sqrt());
+        assert_eq!(c.progress(&p), 1.0);
     }
 
     #[test]
@@ -232,6 +267,8 @@ mod tests {
         let p = Vec3::new(1.0, 2.0, 3.0);
         assert!(c.load(2, &[Vec3::zeros(), p, p], "w").is_err());
         assert!(c.load(2, &[Vec3::zeros(), p], "w").is_err());
-        assert!(c.load(2, &[Vec3::zeros(), p, Vec3::new(f64::NAN, 0.0, 0.0)], "w").is_err());
+        assert!(c
+            .load(2, &[Vec3::zeros(), p, Vec3::new(f64::NAN, 0.0, 0.0)], "w")
+            .is_err());
     }
 }

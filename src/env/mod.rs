@@ -57,6 +57,8 @@ pub fn make_vec_env(
         EnvKind::Quadrotor3d | EnvKind::Office => {
             Box::new(VecEnv::<quadrotor3d::Quadrotor>::new(cfg, n_envs, seed, threads)?)
         }
-        EnvKind::Vtol2d => Box::new(VecEnv::<vtol2d::PlanarTailsitter>::new(cfg, n_envs, seed, threads)?),
+        EnvKind::Vtol2d => Box::new(VecEnv::<vtol2d::PlanarTailsitter>::new(
+            cfg, n_envs, seed, threads,
+        )?),
     })
 }

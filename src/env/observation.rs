@@ -12,9 +12,27 @@ pub const OBS_DIM_2D: usize = 11;
 
 /// Names of the 3D observation entries (0-based index = 1-based spec index − 1).
 pub const NAMES_3D: [&str; OBS_DIM_3D] = [
-    "x_W.x", "x_W.y", "x_W.z", "R_W[:,1].x", "R_W[:,1].y", "R_W[:,1].z", "R_W[:,3].x", "R_W[:,3].y",
-    "R_W[:,3].z", "v_B.x", "v_B.y", "v_B.z", "omega_B.x", "omega_B.y", "omega_B.z", "target.x - x",
-    "target.y - y", "target.z - z", "next.x - target.x", "next.y - target.y", "next.z - target.z",
+    "x_W.x",
+    "x_W.y",
+    "x_W.z",
+    "R_W[:,1].x",
+    "R_W[:,1].y",
+    "R_W[:,1].z",
+    "R_W[:,3].x",
+    "R_W[:,3].y",
+    "R_W[:,3].z",
+    "v_B.x",
+    "v_B.y",
+    "v_B.z",
+    "omega_B.x",
+    "omega_B.y",
+    "omega_B.z",
+    "target.x - x",
+    "target.y - y",
+    "target.z - z",
+    "next.x - target.x",
+    "next.y - target.y",
+    "next.z - target.z",
 ];
 
 /// Names of the 2D observation entries.

@@ -73,7 +73,14 @@ impl Vehicle for Quadrotor {
     /// `pwm = 22000·a`, `(τ_B, F_B) = crazyflie_model(pwm)`, then `rigid_body_simple` (time from
     /// the integrator). The unused `vtol_add_wind` of the original is skipped (zero wind).
     #[inline]
-    fn advance(&self, action: &[f64], s: &mut RigidBodyState, dt: f64, opt: &SimpleOptions) {
+    fn advance(
+        &self,
+        action: &[f64],
+        from: &mut RigidBodyState,
+        to: &mut RigidBodyState,
+        dt: f64,
+        opt: &SimpleOptions,
+    ) {
         let pwm = [
             action[0] * PWM_PER_ACTION,
             action[1] * PWM_PER_ACTION,
@@ -81,7 +88,7 @@ impl Vehicle for Quadrotor {
             action[3] * PWM_PER_ACTION,
         ];
         let w = crazyflie_model(&pwm, &self.params.thrust);
-        *s = rigid_body_simple(&w, s, dt, &self.params.body, opt);
+        *to = rigid_body_simple(&w, from, dt, &self.params.body, opt);
     }
 
     /// `‖ω_B‖`.
@@ -107,7 +114,10 @@ mod tests {
 
     #[test]
     fn hover_action_balances_gravity() {
-        for c in [crate::params::Coefficients::Corrected, crate::params::Coefficients::Uncorrected] {
+        for c in [
+            crate::params::Coefficients::Corrected,
+            crate::params::Coefficients::Uncorrected,
+        ] {
             let q = Quadrotor {
                 params: CrazyflieParams::with_coefficients(c),
             };

@@ -181,14 +181,19 @@ impl Trajectory {
 
     /// The trajectory as pretty JSON (non-finite numbers, which JSON cannot hold, become null).
     pub fn to_json(&self) -> Result<String> {
-        serde_json::to_string_pretty(self).map_err(|e| Error::Other(format!("cannot write the trajectory: {e}")))
+        serde_json::to_string_pretty(self)
+            .map_err(|e| Error::Other(format!("cannot write the trajectory: {e}")))
     }
 
     /// Write `trajectory.csv`, `trajectory.json` and `trajectory.svg` into `dir` (created if
     /// needed); returns the three paths.
     pub fn write_files(&self, dir: &Path) -> Result<[std::path::PathBuf; 3]> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let files = [dir.join("trajectory.csv"), dir.join("trajectory.json"), dir.join("trajectory.svg")];
+        let files = [
+            dir.join("trajectory.csv"),
+            dir.join("trajectory.json"),
+            dir.join("trajectory.svg"),
+        ];
         let texts = [self.to_csv(), self.to_json()?, crate::plot::trajectory::svg(self)];
         for (f, t) in files.iter().zip(texts) {
             std::fs::write(f, t).map_err(|e| Error::io(f, e))?;
@@ -233,7 +238,11 @@ pub fn replay_actions(
     };
     for (k, a) in actions.iter().enumerate() {
         let step = env.step(a).map_err(|e| match e {
-            Error::Invalid { field, value, allowed } => Error::Invalid {
+            Error::Invalid {
+                field,
+                value,
+                allowed,
+            } => Error::Invalid {
                 field: format!("input.actions[{k}]: {field}"),
                 value,
                 allowed,

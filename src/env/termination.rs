@@ -169,23 +169,48 @@ mod tests {
         };
         assert!(!check(&L, &at_limits).done, "all limits are strict");
         let cases = [
-            (TerminationInputs { body_rate: 100.5, ..OK }, EndReason::BodyRate),
+            (
+                TerminationInputs {
+                    body_rate: 100.5,
+                    ..OK
+                },
+                EndReason::BodyRate,
+            ),
             (TerminationInputs { speed: 101.0, ..OK }, EndReason::Speed),
             (TerminationInputs { height: -1.01, ..OK }, EndReason::Crashed),
             (TerminationInputs { off_path: 5.01, ..OK }, EndReason::OffPath),
             (TerminationInputs { complete: true, ..OK }, EndReason::Success),
-            (TerminationInputs { speed: f64::NAN, ..OK }, EndReason::Speed),
+            (
+                TerminationInputs {
+                    speed: f64::NAN,
+                    ..OK
+                },
+                EndReason::Speed,
+            ),
         ];
         for (s, why) in cases {
             let t = check(&L, &s);
             assert!(t.done && t.terminated && !t.truncated, "{why:?}");
             assert_eq!(t.reason, Some(why));
         }
-        let t = check(&L, &TerminationInputs { t: 12.000000000000103, ..OK });
+        let t = check(
+            &L,
+            &TerminationInputs {
+                t: 12.000000000000103,
+                ..OK
+            },
+        );
         assert!(t.done && !t.terminated && t.truncated);
         assert_eq!(t.reason, Some(EndReason::TimeLimit));
         // Time limit and success together: a true terminal, not a truncation.
-        let t = check(&L, &TerminationInputs { t: 13.0, complete: true, ..OK });
+        let t = check(
+            &L,
+            &TerminationInputs {
+                t: 13.0,
+                complete: true,
+                ..OK
+            },
+        );
         assert!(t.terminated && !t.truncated);
         assert_eq!(t.reason, Some(EndReason::Success));
     }

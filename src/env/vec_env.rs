@@ -302,7 +302,11 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
 
     fn reset_all(&mut self, obs: &mut [f64]) {
         let od = V::OBS_DIM;
-        assert_eq!(obs.len(), self.n * od, "reset_all: obs buffer must hold num_envs × obs_dim values");
+        assert_eq!(
+            obs.len(),
+            self.n * od,
+            "reset_all: obs buffer must hold num_envs × obs_dim values"
+        );
         self.run(CMD_RESET);
         for (c, &start) in self.chunks.iter().zip(&self.starts) {
             let c = lock(c);
@@ -320,7 +324,11 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
         truncated: &mut [bool],
     ) {
         let (n, od, ad) = (self.n, V::OBS_DIM, V::ACTION_DIM);
-        assert_eq!(actions.len(), n * ad, "step: actions must hold num_envs × action_dim values");
+        assert_eq!(
+            actions.len(),
+            n * ad,
+            "step: actions must hold num_envs × action_dim values"
+        );
         assert_eq!(obs.len(), n * od, "step: obs must hold num_envs × obs_dim values");
         assert!(
             rewards.len() == n && dones.len() == n && truncated.len() == n,
@@ -329,7 +337,8 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
         for (c, &start) in self.chunks.iter().zip(&self.starts) {
             let mut c = lock(c);
             let len = c.slots.len();
-            c.actions.copy_from_slice(&actions[start * ad..(start + len) * ad]);
+            c.actions
+                .copy_from_slice(&actions[start * ad..(start + len) * ad]);
         }
         self.run(CMD_STEP);
         for (c, &start) in self.chunks.iter().zip(&self.starts) {

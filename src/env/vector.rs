@@ -39,7 +39,9 @@ pub trait VecEnvironment {
     /// Restore a state returned by [`VecEnvironment::save_state`] of an identically built env.
     fn load_state(&mut self, state: &serde_json::Value) -> crate::Result<()> {
         let _ = state;
-        Err(crate::Error::Other("this environment cannot restore a saved state".into()))
+        Err(crate::Error::Other(
+            "this environment cannot restore a saved state".into(),
+        ))
     }
 }
 

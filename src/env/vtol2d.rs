@@ -37,7 +37,8 @@ impl Vehicle for PlanarTailsitter {
     const Z_MIN: f64 = -5.0;
     const FALL_HEIGHT: f64 = -2.0;
     const OBS_NAMES: &'static [&'static str] = &observation::NAMES_2D;
-    const ACTION_NAMES: &'static [&'static str] = &["right rotor thrust f_r [N]", "left rotor thrust f_l [N]"];
+    const ACTION_NAMES: &'static [&'static str] =
+        &["right rotor thrust f_r [N]", "left rotor thrust f_l [N]"];
 
     fn from_config(cfg: &EnvConfig) -> Result<Self> {
         expect_kind(cfg, &[EnvKind::Vtol2d], "Vtol2d")?;
@@ -63,7 +64,14 @@ impl Vehicle for PlanarTailsitter {
     /// `rigid_body_simple`. (The original discards the integrator's time and adds Δt later; the
     /// value is the same `t + Δt`.)
     #[inline]
-    fn advance(&self, action: &[f64], s: &mut RigidBodyState, dt: f64, opt: &SimpleOptions) {
+    fn advance(
+        &self,
+        action: &[f64],
+        s: &mut RigidBodyState,
+        to: &mut RigidBodyState,
+        dt: f64,
+        opt: &SimpleOptions,
+    ) {
         let v_in_wind = add_wind(&s.v_b, &s.r_w, &Vec3::zeros());
         let mut w = vtol_model(&v_in_wind, &[action[0], action[1], 0.0, 0.0], &self.params);
         w.force_b.z = 0.0;
@@ -72,7 +80,7 @@ impl Vehicle for PlanarTailsitter {
         w.torque_b.y = 0.0;
         s.omega_b.x = 0.0;
         s.omega_b.y = 0.0;
-        *s = rigid_body_simple(&w, s, dt, &self.params.body, opt);
+        *to = rigid_body_simple(&w, s, dt, &self.params.body, opt);
     }
 
     /// `|ω_B,z|` (the 2D notebook's `norm(ω_B[3])`).

@@ -33,8 +33,17 @@ pub trait Vehicle: Clone + Send + std::fmt::Debug + 'static {
     fn from_config(cfg: &EnvConfig) -> Result<Self>;
     /// Declared and effective action bounds.
     fn action_spaces(&self) -> (BoxSpace, BoxSpace);
-    /// Model + (2D restriction) + `rigid_body_simple`: advance `s` by Δt under the raw `action`.
-    fn advance(&self, action: &[f64], s: &mut RigidBodyState, dt: f64, opt: &SimpleOptions);
+    /// Model + (2D restriction) + `rigid_body_simple`: the state Δt after `from` under the raw
+    /// `action`, written into `to`. (`from` may be modified: the 2D restriction zeroes parts of it
+    /// in place, as the original does.) Two buffers let the integrator write its result in place.
+    fn advance(
+        &self,
+        action: &[f64],
+        from: &mut RigidBodyState,
+        to: &mut RigidBodyState,
+        dt: f64,
+        opt: &SimpleOptions,
+    );
     /// The body-rate measure of the reward, given `ω_B` and `‖ω_B‖`.
     fn body_rate_penalty(omega_b: &Vec3, omega_norm: f64) -> f64;
     /// Write the observation.
@@ -84,7 +93,9 @@ pub struct WaypointEnv<V: Vehicle> {
     limits: Limits,
     initial: RigidBodyState,
     start_at_first_waypoint: bool,
-    state: RigidBodyState,
+    /// Two state buffers, `states[cur]` is the current one (see [`Vehicle::advance`]).
+    states: [RigidBodyState; 2],
+    cur: usize,
     course: Course,
     scratch: Vec<Vec3>,
     progress: f64,
@@ -138,7 +149,8 @@ impl<V: Vehicle> WaypointEnv<V> {
             },
             initial,
             start_at_first_waypoint,
-            state: initial,
+            states: [initial; 2],
+            cur: 0,
             course: Course::default(),
             scratch: Vec::with_capacity(n),
             progress: 0.0,
@@ -212,21 +224,27 @@ impl<V: Vehicle> WaypointEnv<V> {
     /// The common part of every reset, on the loaded course.
     fn restart(&mut self) {
         self.course.restart();
-        self.state = self.initial;
+        self.cur = 0;
+        self.states[0] = self.initial;
         if self.start_at_first_waypoint {
-            self.state.x_w = self.course.points()[0];
+            self.states[0].x_w = self.course.points()[0];
         }
         self.limits.time_limit = self.course.n_targets() as f64 * self.cfg.time_limit_per_waypoint;
         self.progress = 0.0;
         self.progress_prev = 0.0;
         // The original leaves `projected_position = (0, 0, 0)` here; nothing reads it before the
         // first step recomputes it, so the start position's projection is kept for `info` instead.
-        self.projection = self.course.project(&self.state.x_w);
+        self.projection = self.course.project(&self.states[0].x_w);
         self.reached_in_step = false;
         self.steps = 0;
         self.episode_return = 0.0;
         self.status = Status::Running;
-        V::observe(&mut self.obs, &self.state, &self.course, NextNextAfterLast::Keep);
+        V::observe(
+            &mut self.obs,
+            &self.states[0],
+            &self.course,
+            NextNextAfterLast::Keep,
+        );
     }
 
     /// One step without any check of the action or the episode status: the original's
@@ -234,31 +252,31 @@ impl<V: Vehicle> WaypointEnv<V> {
     #[inline]
     pub fn step_unchecked(&mut self, action: &[f64]) -> StepOutcome {
         let dt = self.cfg.dt;
-        self.vehicle.advance(action, &mut self.state, dt, &self.opt);
-        let x = self.state.x_w;
+        let [a, b] = &mut self.states;
+        let (from, to) = if self.cur == 0 { (a, b) } else { (b, a) };
+        self.vehicle.advance(action, from, to, dt, &self.opt);
+        self.cur ^= 1;
+        let state = &self.states[self.cur];
+        let x = state.x_w;
 
-        self.reached_in_step = self.course.check_arrival(&x, self.cfg.r_tol);
-        let reached_distance = if self.reached_in_step {
-            Some((x - self.course.points()[self.course.next_target() - 1]).norm())
-        } else {
-            None
-        };
+        let reached_distance = self.course.check_arrival(&x, self.cfg.r_tol);
+        self.reached_in_step = reached_distance.is_some();
 
         self.progress_prev = self.progress;
         self.projection = self.course.project(&x);
         self.progress = self.course.progress(&self.projection);
 
-        V::observe(&mut self.obs, &self.state, &self.course, self.cfg.next_next_after_last);
+        V::observe(&mut self.obs, state, &self.course, self.cfg.next_next_after_last);
 
-        let omega_norm = self.state.omega_b.norm();
-        let speed = self.state.v_b.norm();
+        let omega_norm = state.omega_b.norm();
+        let speed = state.v_b.norm();
         let mut end = termination::check(
             &self.limits,
             &TerminationInputs {
                 body_rate: omega_norm,
                 speed,
                 height: x.z,
-                t: self.state.t,
+                t: state.t,
                 off_path: self.projection.distance,
                 complete: self.course.complete(),
             },
@@ -272,11 +290,11 @@ impl<V: Vehicle> WaypointEnv<V> {
                 progress_prev: self.progress_prev,
                 norm_way: self.course.norm_way(),
                 reached_distance,
-                body_rate: V::body_rate_penalty(&self.state.omega_b, omega_norm),
+                body_rate: V::body_rate_penalty(&state.omega_b, omega_norm),
                 height: x.z,
             },
         );
-        if end.done && !(self.state.is_finite() && self.obs.iter().all(|v| v.is_finite())) {
+        if end.done && !(state.is_finite() && self.obs.iter().all(|v| v.is_finite())) {
             end.terminated = true;
             end.truncated = false;
             end.reason = Some(EndReason::NonFinite);
@@ -300,7 +318,11 @@ impl<V: Vehicle> WaypointEnv<V> {
             return Err(Error::invalid(
                 "action",
                 format!("{} values", action.len()),
-                format!("must have {} values ({})", V::ACTION_DIM, V::ACTION_NAMES.join(", ")),
+                format!(
+                    "must have {} values ({})",
+                    V::ACTION_DIM,
+                    V::ACTION_NAMES.join(", ")
+                ),
             ));
         }
         for (i, a) in action.iter().enumerate() {
@@ -353,25 +375,31 @@ impl<V: Vehicle> WaypointEnv<V> {
         &self.obs
     }
 
+    /// The current rigid-body state.
+    pub fn state(&self) -> &RigidBodyState {
+        &self.states[self.cur]
+    }
+
     /// The current `info`.
     pub fn current_info(&self) -> StepInfo {
+        let state = self.state();
         let end = match self.status {
             Status::Ended(r) => Some(r),
             _ => None,
         };
         StepInfo {
-            t: self.state.t,
+            t: state.t,
             steps: self.steps,
             reached: self.course.reached_count(),
             n_targets: self.course.n_targets(),
             reached_in_step: self.reached_in_step,
             progress: self.progress,
             path_length: self.course.norm_way(),
-            speed: self.state.v_b.norm(),
+            speed: state.v_b.norm(),
             off_path: self.projection.distance,
             episode_return: self.episode_return,
             completion_time: if self.course.complete() && self.course.n_targets() > 0 {
-                Some(self.state.t)
+                Some(state.t)
             } else {
                 None
             },
@@ -381,7 +409,9 @@ impl<V: Vehicle> WaypointEnv<V> {
 
     fn status_error(&self) -> Error {
         match self.status {
-            Status::NotStarted => Error::Other("the environment has not been reset yet; call reset first".into()),
+            Status::NotStarted => {
+                Error::Other("the environment has not been reset yet; call reset first".into())
+            }
             Status::Ended(r) => Error::Other(format!(
                 "the episode has ended ({r}) after {} steps; call reset to start a new one",
                 self.steps
@@ -440,7 +470,7 @@ impl<V: Vehicle> Environment for WaypointEnv<V> {
     }
 
     fn body(&self) -> &RigidBodyState {
-        &self.state
+        self.state()
     }
 
     fn course(&self) -> &Course {
@@ -462,7 +492,11 @@ pub(crate) fn expect_kind(cfg: &EnvConfig, kinds: &[EnvKind], vehicle: &str) -> 
             cfg.env.name(),
             format!(
                 "the {vehicle} environment takes env = {}",
-                kinds.iter().map(|k| format!("\"{}\"", k.name())).collect::<Vec<_>>().join(" or ")
+                kinds
+                    .iter()
+                    .map(|k| format!("\"{}\"", k.name()))
+                    .collect::<Vec<_>>()
+                    .join(" or ")
             ),
         ))
     }

@@ -1,3 +1,4 @@
 //! Plots written as plain SVG.
 
+pub mod line;
 pub mod trajectory;

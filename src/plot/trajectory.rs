@@ -35,7 +35,11 @@ impl Frame {
 }
 
 fn padded(lo: f64, hi: f64, pad: f64) -> (f64, f64) {
-    let (lo, hi) = if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+        (lo, hi)
+    } else {
+        (0.0, 1.0)
+    };
     let span = (hi - lo).max(1e-9);
     (lo - pad * span, hi + pad * span)
 }
@@ -45,7 +49,10 @@ fn equal_aspect(a: (f64, f64), b: (f64, f64)) -> ((f64, f64), (f64, f64)) {
     let span = (a.1 - a.0).max(b.1 - b.0).max(1.0);
     let ca = 0.5 * (a.0 + a.1);
     let cb = 0.5 * (b.0 + b.1);
-    ((ca - span / 2.0, ca + span / 2.0), (cb - span / 2.0, cb + span / 2.0))
+    (
+        (ca - span / 2.0, ca + span / 2.0),
+        (cb - span / 2.0, cb + span / 2.0),
+    )
 }
 
 fn ticks(lo: f64, hi: f64) -> Vec<f64> {
@@ -159,7 +166,10 @@ fn spatial_panel(s: &mut String, traj: &Trajectory, px: f64, axes_ij: (usize, us
         .map(|w| (w[i], w[j]))
         .chain(traj.points.iter().map(|p| (p.x_w[i], p.x_w[j])))
         .filter(|(a, b)| a.is_finite() && b.is_finite());
-    let (mut xr, mut yr) = ((f64::INFINITY, f64::NEG_INFINITY), (f64::INFINITY, f64::NEG_INFINITY));
+    let (mut xr, mut yr) = (
+        (f64::INFINITY, f64::NEG_INFINITY),
+        (f64::INFINITY, f64::NEG_INFINITY),
+    );
     for (a, b) in all {
         xr = (xr.0.min(a), xr.1.max(a));
         yr = (yr.0.min(b), yr.1.max(b));
@@ -173,8 +183,19 @@ fn spatial_panel(s: &mut String, traj: &Trajectory, px: f64, axes_ij: (usize, us
         x: xr,
         y: yr,
     };
-    let title = format!("{} – {} ({})", labels.0, labels.1, if (i, j) == (0, 1) { "top view" } else { "side view" });
-    axes(s, &f, &title, &format!("{} [m]", labels.0), &format!("{} [m]", labels.1));
+    let title = format!(
+        "{} – {} ({})",
+        labels.0,
+        labels.1,
+        if (i, j) == (0, 1) { "top view" } else { "side view" }
+    );
+    axes(
+        s,
+        &f,
+        &title,
+        &format!("{} [m]", labels.0),
+        &format!("{} [m]", labels.1),
+    );
     // Course polyline (dummy segment fainter).
     let n = traj.n_targets;
     polyline(s, &f, traj.waypoints[..n].iter().map(|w| (w[i], w[j])), "#999");
@@ -277,7 +298,8 @@ pub fn svg(traj: &Trajectory) -> String {
         traj.points.last().map_or(1, |p| p.reached),
         traj.n_targets,
         traj.episode_return,
-        traj.completion_time.map_or(String::new(), |t| format!(" · completion {t:.3} s"))
+        traj.completion_time
+            .map_or(String::new(), |t| format!(" · completion {t:.3} s"))
     );
     let _ = writeln!(
         s,

@@ -291,7 +291,12 @@ impl Default for RunConfig {
 
 impl Default for EvalConfig {
     fn default() -> Self {
-        EvalConfig { every: 100_000, episodes: 200, seed: 1_000_003, deterministic: false }
+        EvalConfig {
+            every: 100_000,
+            episodes: 200,
+            seed: 1_000_003,
+            deterministic: false,
+        }
     }
 }
 
@@ -315,15 +320,21 @@ fn count(field: &str, v: u64, lo: u64, hi: u64) -> Result<()> {
     if (lo..=hi).contains(&v) {
         Ok(())
     } else {
-        Err(Error::invalid(field, v, format!("must be an integer in {lo}..={hi}")))
+        Err(Error::invalid(
+            field,
+            v,
+            format!("must be an integer in {lo}..={hi}"),
+        ))
     }
 }
 
 impl TrainConfig {
     /// Parse and validate TOML text; `origin` names the source in error messages.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        let cfg: TrainConfig =
-            toml::from_str(text).map_err(|e| Error::Parse { path: origin.to_path_buf(), message: e.to_string() })?;
+        let cfg: TrainConfig = toml::from_str(text).map_err(|e| Error::Parse {
+            path: origin.to_path_buf(),
+            message: e.to_string(),
+        })?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -336,21 +347,33 @@ impl TrainConfig {
 
     /// The built-in default (faithful 3D slow phase).
     pub fn builtin() -> Self {
-        Self::from_toml_str(DEFAULT_CONFIG_TOML, Path::new("<built-in configs/quadrotor3d_slow.toml>"))
-            .expect("the shipped default config is valid")
+        Self::from_toml_str(
+            DEFAULT_CONFIG_TOML,
+            Path::new("<built-in configs/quadrotor3d_slow.toml>"),
+        )
+        .expect("the shipped default config is valid")
     }
 
     /// The config as TOML (every field written out).
     pub fn to_toml_string(&self) -> Result<String> {
-        toml::to_string(self).map_err(|e| Error::Other(format!("cannot write the training config as TOML: {e}")))
+        toml::to_string(self)
+            .map_err(|e| Error::Other(format!("cannot write the training config as TOML: {e}")))
     }
 
     /// The environment kind named by `env.env`.
     pub fn env_kind(&self) -> Result<&str> {
         match self.env.get("env") {
             Some(toml::Value::String(s)) => Ok(s),
-            Some(v) => Err(Error::invalid("env.env", v, "must be a string naming the environment")),
-            None => Err(Error::invalid("env.env", "missing", "the [env] table must name the environment: env = \"…\"")),
+            Some(v) => Err(Error::invalid(
+                "env.env",
+                v,
+                "must be a string naming the environment",
+            )),
+            None => Err(Error::invalid(
+                "env.env",
+                "missing",
+                "the [env] table must name the environment: env = \"…\"",
+            )),
         }
     }
 
@@ -361,7 +384,11 @@ impl TrainConfig {
         self.env_kind()?;
         let p = &self.policy;
         if p.hidden.len() > 16 {
-            return Err(Error::invalid("policy.hidden", format!("{:?}", p.hidden), "at most 16 hidden layers"));
+            return Err(Error::invalid(
+                "policy.hidden",
+                format!("{:?}", p.hidden),
+                "at most 16 hidden layers",
+            ));
         }
         for (i, &w) in p.hidden.iter().enumerate() {
             count(&format!("policy.hidden[{i}]"), w as u64, 1, 65_536)?;
@@ -487,7 +514,11 @@ fn diff_values(path: &str, a: &toml::Value, b: &toml::Value, out: &mut Vec<Strin
             keys.sort();
             keys.dedup();
             for k in keys {
-                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
                 match (x.get(k), y.get(k)) {
                     (Some(u), Some(v)) => diff_values(&p, u, v, out),
                     _ => out.push(p),
@@ -511,8 +542,19 @@ mod tests {
     fn defaults_are_the_faithful_3d_setup() {
         let c = parse("[env]\nenv = \"quadrotor3d\"\n").unwrap();
         assert_eq!(c.ppo.gamma, 0.99);
-        assert_eq!((c.ppo.epochs, c.ppo.minibatches, c.ppo.rollout_steps, c.ppo.num_envs), (4, 4, 1024, 8));
-        assert_eq!((c.ppo.actor_weight, c.ppo.critic_weight, c.ppo.entropy_weight), (1.0, 0.5, 0.01));
+        assert_eq!(
+            (
+                c.ppo.epochs,
+                c.ppo.minibatches,
+                c.ppo.rollout_steps,
+                c.ppo.num_envs
+            ),
+            (4, 4, 1024, 8)
+        );
+        assert_eq!(
+            (c.ppo.actor_weight, c.ppo.critic_weight, c.ppo.entropy_weight),
+            (1.0, 0.5, 0.01)
+        );
         assert_eq!((c.ppo.max_grad_norm, c.ppo.lr, c.ppo.adam_eps), (0.5, 1e-4, 1e-8));
         assert_eq!(c.policy.hidden, vec![256, 256]);
         assert_eq!(c.minibatch_size(), 2048);
@@ -526,7 +568,10 @@ mod tests {
         let e = parse("[ppo]\nepochs = \"four\"\n").unwrap_err().to_string();
         assert!(e.contains("epochs"), "{e}");
         let e = parse("[ppo]\ngamma = 1.5\n").unwrap_err().to_string();
-        assert!(e.contains("ppo.gamma") && e.contains("1.5") && e.contains("[0, 1]"), "{e}");
+        assert!(
+            e.contains("ppo.gamma") && e.contains("1.5") && e.contains("[0, 1]"),
+            "{e}"
+        );
         let e = parse("[policy]\nhidden = [256, 0]\n").unwrap_err().to_string();
         assert!(e.contains("policy.hidden[1]"), "{e}");
         let e = parse("[policy]\nsquash = \"tanh\"\n").unwrap_err().to_string();
@@ -546,7 +591,10 @@ mod tests {
         assert!(a.resume_differences(&b).is_empty());
         b.ppo.lr = 3e-4;
         b.env.insert("phase".into(), toml::Value::String("fast".into()));
-        assert_eq!(a.resume_differences(&b), vec!["env.phase".to_string(), "ppo.lr".to_string()]);
+        assert_eq!(
+            a.resume_differences(&b),
+            vec!["env.phase".to_string(), "ppo.lr".to_string()]
+        );
     }
 
     #[test]

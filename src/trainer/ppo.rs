@@ -126,7 +126,10 @@ pub struct LossWorkspace<T> {
 impl<T: Real> LossWorkspace<T> {
     /// Buffers for `net` and up to `max_rows` rows.
     pub fn new(net: &ActorCritic<T>, max_rows: usize) -> Self {
-        LossWorkspace { actor: MlpWorkspace::new(net.actor(), max_rows), critic: MlpWorkspace::new(net.critic(), max_rows) }
+        LossWorkspace {
+            actor: MlpWorkspace::new(net.actor(), max_rows),
+            critic: MlpWorkspace::new(net.critic(), max_rows),
+        }
     }
 }
 
@@ -181,7 +184,11 @@ pub fn loss_and_grad<T: Real>(
                 s.clip_frac += inv_b;
             }
             // ∂L/∂log π for this row.
-            let g = if s1 <= s2 { -adv * ratio * hp.actor_weight * inv_b } else { 0.0 };
+            let g = if s1 <= s2 {
+                -adv * ratio * hp.actor_weight * inv_b
+            } else {
+                0.0
+            };
             let g_ls_ent = -hp.entropy_weight * ent_grad * inv_b;
             let row = &mut dout[i * width..(i + 1) * width];
             for d in 0..na {
@@ -197,7 +204,8 @@ pub fn loss_and_grad<T: Real>(
         }
     }
     s.loss += hp.actor_weight * s.policy_loss;
-    net.actor().backward(&net.params, batch.obs, n, &mut ws.actor, grads);
+    net.actor()
+        .backward(&net.params, batch.obs, n, &mut ws.actor, grads);
 
     // Critic.
     net.critic().forward(&net.params, batch.obs, n, &mut ws.critic);
@@ -228,7 +236,8 @@ pub fn loss_and_grad<T: Real>(
         }
     }
     s.loss += hp.critic_weight * s.value_loss;
-    net.critic().backward(&net.params, batch.obs, n, &mut ws.critic, grads);
+    net.critic()
+        .backward(&net.params, batch.obs, n, &mut ws.critic, grads);
     s
 }
 
@@ -303,9 +312,20 @@ impl PpoUpdater {
             .collect();
         let threads = cfg.threads.min(s);
         let pool = (threads > 1)
-            .then(|| rayon::ThreadPoolBuilder::new().num_threads(threads).thread_name(|i| format!("ppo-{i}")).build().ok())
+            .then(|| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .thread_name(|i| format!("ppo-{i}"))
+                    .build()
+                    .ok()
+            })
             .flatten();
-        PpoUpdater { shards, perm: (0..cfg.batch_size() as u32).collect(), pool, minibatch }
+        PpoUpdater {
+            shards,
+            perm: (0..cfg.batch_size() as u32).collect(),
+            pool,
+            minibatch,
+        }
     }
 
     /// Run `f` on every shard, in parallel on the pool if there is one.
@@ -341,8 +361,19 @@ impl PpoUpdater {
         };
         let values = &mut buffer.values[..rows];
         match &self.pool {
-            None => self.shards.iter_mut().zip(values.chunks_mut(per)).enumerate().for_each(work),
-            Some(p) => p.install(|| self.shards.par_iter_mut().zip(values.par_chunks_mut(per)).enumerate().for_each(work)),
+            None => self
+                .shards
+                .iter_mut()
+                .zip(values.chunks_mut(per))
+                .enumerate()
+                .for_each(work),
+            Some(p) => p.install(|| {
+                self.shards
+                    .par_iter_mut()
+                    .zip(values.par_chunks_mut(per))
+                    .enumerate()
+                    .for_each(work)
+            }),
         }
     }
 
@@ -379,7 +410,10 @@ impl PpoUpdater {
                 let (mut adv_mean, mut adv_scale) = (0.0, 1.0);
                 if cfg.ppo.normalize_advantages {
                     let m = idx.iter().map(|&k| buffer.advantages[k as usize]).sum::<f64>() / b as f64;
-                    let var = idx.iter().map(|&k| (buffer.advantages[k as usize] - m).powi(2)).sum::<f64>()
+                    let var = idx
+                        .iter()
+                        .map(|&k| (buffer.advantages[k as usize] - m).powi(2))
+                        .sum::<f64>()
                         / (b.max(2) - 1) as f64;
                     (adv_mean, adv_scale) = (m, 1.0 / (var.sqrt() + 1e-8));
                 }
@@ -458,7 +492,12 @@ pub fn explained_variance(returns: &[f64], values: &[f64]) -> f64 {
     let mr = returns.iter().sum::<f64>() / n;
     let var_r = returns.iter().map(|r| (r - mr).powi(2)).sum::<f64>() / n;
     let md = returns.iter().zip(values).map(|(r, v)| r - v).sum::<f64>() / n;
-    let var_d = returns.iter().zip(values).map(|(r, v)| (r - v - md).powi(2)).sum::<f64>() / n;
+    let var_d = returns
+        .iter()
+        .zip(values)
+        .map(|(r, v)| (r - v - md).powi(2))
+        .sum::<f64>()
+        / n;
     if var_r == 0.0 {
         f64::NAN
     } else {
@@ -494,13 +533,22 @@ mod tests {
         let logp: Vec<f64> = (0..n)
             .map(|i| {
                 let (mu, ls) = net.dist_row(ws.output(n), i);
-                crate::policy::gaussian::log_prob(mu, ls, &act[i * na..(i + 1) * na]) + rng.random_range(-0.6..0.6)
+                crate::policy::gaussian::log_prob(mu, ls, &act[i * na..(i + 1) * na])
+                    + rng.random_range(-0.6..0.6)
             })
             .collect();
         let adv = (0..n).map(|_| rng.random_range(-2.0..2.0)).collect();
         let ret = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
         let vold = (0..n).map(|_| rng.random_range(-0.5..0.5)).collect();
-        Data { obs, act, logp, adv, ret, vold, n }
+        Data {
+            obs,
+            act,
+            logp,
+            adv,
+            ret,
+            vold,
+            n,
+        }
     }
 
     fn loss_only(net: &ActorCritic<f64>, d: &Data, hp: &LossParams) -> (f64, Vec<f64>, LossSums) {
@@ -539,7 +587,10 @@ mod tests {
             let mut net = ActorCritic::<f64>::new(&spec, &mut ChaCha8Rng::seed_from_u64(11)).unwrap();
             // Non-zero biases so every parameter matters.
             let np = net.num_params();
-            net.params.iter_mut().enumerate().for_each(|(i, p)| *p += 0.03 * ((i as f64) * 0.77).sin());
+            net.params
+                .iter_mut()
+                .enumerate()
+                .for_each(|(i, p)| *p += 0.03 * ((i as f64) * 0.77).sin());
             let hp = LossParams {
                 clip_range: 0.2,
                 actor_weight: 1.0,
@@ -550,7 +601,11 @@ mod tests {
             };
             let d = data(&net, 24, 5);
             let (_, g, sums) = loss_only(&net, &d, &hp);
-            assert!(sums.clip_frac > 0.1 && sums.clip_frac < 0.9, "both branches exercised: {}", sums.clip_frac);
+            assert!(
+                sums.clip_frac > 0.1 && sums.clip_frac < 0.9,
+                "both branches exercised: {}",
+                sums.clip_frac
+            );
             let h = 1e-6;
             for j in 0..np {
                 let mut q = net.clone();
@@ -602,7 +657,13 @@ mod tests {
         // With zero weights elsewhere the value loss is the plain MSE of the critic output.
         let mut cws = MlpWorkspace::new(net.critic(), 8);
         net.critic().forward(&net.params, &d.obs, 8, &mut cws);
-        let mse = cws.output(8).iter().zip(&d.ret).map(|(v, r)| (v - r).powi(2)).sum::<f64>() / 8.0;
+        let mse = cws
+            .output(8)
+            .iter()
+            .zip(&d.ret)
+            .map(|(v, r)| (v - r).powi(2))
+            .sum::<f64>()
+            / 8.0;
         assert!((s.value_loss - mse).abs() < 1e-12);
         assert!((s.loss - (s.policy_loss + 0.5 * mse)).abs() < 1e-12);
     }

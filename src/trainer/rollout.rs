@@ -69,7 +69,10 @@ impl RolloutBuffer {
 
     /// Store the acting results for the next slot.
     pub fn push_act(&mut self, obs: &[f32], actions: &[f32], log_probs: &[f32]) {
-        assert!(self.len <= self.steps, "rollout buffer full: update before acting again");
+        assert!(
+            self.len <= self.steps,
+            "rollout buffer full: update before acting again"
+        );
         let (n, t) = (self.num_envs, self.len);
         self.obs[t * n * self.obs_dim..(t + 1) * n * self.obs_dim].copy_from_slice(obs);
         self.actions[t * n * self.action_dim..(t + 1) * n * self.action_dim].copy_from_slice(actions);
@@ -178,7 +181,10 @@ mod tests {
         }
         assert!(b.is_full());
         b.carry_last();
-        assert_eq!((b.len, &b.obs[..2], b.actions[0], b.log_probs[0]), (1, &[2.0f32, 2.0][..], 2.5, -2.0));
+        assert_eq!(
+            (b.len, &b.obs[..2], b.actions[0], b.log_probs[0]),
+            (1, &[2.0f32, 2.0][..], 2.5, -2.0)
+        );
         assert_eq!(b.last_actions(), &[2.5]);
         b.clear();
         assert_eq!(b.len, 0);

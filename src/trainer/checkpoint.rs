@@ -1,0 +1,547 @@
+//! Checkpoints: one safetensors file with everything needed to act, to warm-start and to resume.
+//!
+//! Tensors (little-endian, PyTorch names and `[out, in]` layout, so
+//! `safetensors.torch.load_file(path)` gives a state dict whose `actor.*` / `critic.*` entries
+//! load into `nn.Linear` layers directly):
+//! * the weights, F32: `actor.trunk.{i}.weight|bias`, `actor.mu.weight|bias`,
+//!   `actor.log_std.weight|bias` (or `actor.log_std`), `critic.trunk.{i}.weight|bias`,
+//!   `critic.out.weight|bias`;
+//! * ADAM moments, F32: `optimizer.exp_avg.<name>`, `optimizer.exp_avg_sq.<name>` (PyTorch's names);
+//! * observation statistics, F64: `obs_norm.mean`, `obs_norm.var` (if used);
+//! * the rollout in progress: `rollout.obs`, `rollout.actions`, `rollout.log_probs` (F32),
+//!   `rollout.rewards` (F64), `rollout.dones` (U8), and the current observations `env.obs` (F64).
+//!
+//! The safetensors metadata holds `format`, `env`, `step` as plain strings and `flyonic`: a JSON
+//! [`CheckpointMeta`] with the full training config (TOML text), counters, ADAM's scalars, the
+//! RNG states, the environments' saved state (if they can save it) and the run's bookkeeping.
+//!
+//! Files are written atomically: to `<name>.tmp` in the same directory, flushed to disk, then
+//! renamed over the target, so a crash or Ctrl-C never leaves a half-written checkpoint.
+
+use super::config::TrainConfig;
+use super::learner::Learner;
+use crate::policy::{ActorCritic, Adam, Policy, RunningMeanStd};
+use crate::{Error, Result};
+use rand_chacha::ChaCha8Rng;
+use safetensors::{Dtype, SafeTensors};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Value of the `format` metadata key.
+pub const FORMAT: &str = "flyonic-ppo-checkpoint";
+/// Layout version of [`CheckpointMeta`].
+pub const VERSION: u32 = 1;
+
+/// ADAM's scalar state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AdamMeta {
+    /// Learning rate at the last step.
+    pub lr: f64,
+    /// β₁.
+    pub beta1: f64,
+    /// β₂.
+    pub beta2: f64,
+    /// ε.
+    pub eps: f64,
+    /// `βp` for the next step.
+    pub beta_pow: [f64; 2],
+    /// Steps taken.
+    pub steps: u64,
+}
+
+/// The JSON metadata of a checkpoint (see the module docs).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CheckpointMeta {
+    /// [`FORMAT`].
+    pub format: String,
+    /// [`VERSION`].
+    pub version: u32,
+    /// Crate version that wrote it.
+    pub flyonic_version: String,
+    /// Environment kind (`quadrotor3d`, `vtol2d`, `office`, `point_mass`).
+    pub env_kind: String,
+    /// Observation length.
+    pub obs_dim: usize,
+    /// Action length.
+    pub action_dim: usize,
+    /// The training config, as TOML.
+    pub config_toml: String,
+    /// Vector steps taken in the run.
+    pub step: u64,
+    /// Updates done in the run.
+    pub updates: u64,
+    /// ADAM scalars.
+    pub adam: AdamMeta,
+    /// Action-sampling RNG.
+    pub policy_rng: ChaCha8Rng,
+    /// Minibatch-shuffle RNG.
+    pub shuffle_rng: ChaCha8Rng,
+    /// Rows merged into the observation statistics.
+    pub obs_norm_count: Option<f64>,
+    /// Filled rollout slots.
+    pub rollout_len: usize,
+    /// The environments' own state, if they could save it.
+    pub env_state: Option<serde_json::Value>,
+    /// The run loop's bookkeeping.
+    pub run: serde_json::Value,
+}
+
+/// Bytes of f32 / f64 slices, little-endian.
+fn f32_bytes(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+fn f64_bytes(v: &[f64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// Write `bytes` to `path` atomically (module docs).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    {
+        let mut f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        f.write_all(bytes).map_err(|e| Error::io(&tmp, e))?;
+        f.sync_all().map_err(|e| Error::io(&tmp, e))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))?;
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+/// Save the learner, the current observations, the envs' state and the run's bookkeeping.
+pub fn save(
+    path: &Path,
+    learner: &Learner,
+    env_kind: &str,
+    obs: &[f64],
+    env_state: Option<serde_json::Value>,
+    run: serde_json::Value,
+) -> Result<()> {
+    let net = &learner.net;
+    let mut named: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
+    for t in net.tensors() {
+        let r = t.offset..t.offset + t.len();
+        named.push((
+            t.name.clone(),
+            Dtype::F32,
+            t.shape.clone(),
+            f32_bytes(&net.params[r.clone()]),
+        ));
+        named.push((
+            format!("optimizer.exp_avg.{}", t.name),
+            Dtype::F32,
+            t.shape.clone(),
+            f32_bytes(&learner.adam.m[r.clone()]),
+        ));
+        named.push((
+            format!("optimizer.exp_avg_sq.{}", t.name),
+            Dtype::F32,
+            t.shape.clone(),
+            f32_bytes(&learner.adam.v[r]),
+        ));
+    }
+    if let Some(s) = &learner.obs_norm {
+        named.push((
+            "obs_norm.mean".into(),
+            Dtype::F64,
+            vec![s.dim()],
+            f64_bytes(&s.mean),
+        ));
+        named.push((
+            "obs_norm.var".into(),
+            Dtype::F64,
+            vec![s.dim()],
+            f64_bytes(&s.var),
+        ));
+    }
+    let b = &learner.buffer;
+    let (n, od, na) = (b.num_envs, b.obs_dim, b.action_dim);
+    let rows = b.len * n;
+    if rows > 0 {
+        named.push((
+            "rollout.obs".into(),
+            Dtype::F32,
+            vec![rows, od],
+            f32_bytes(&b.obs[..rows * od]),
+        ));
+        named.push((
+            "rollout.actions".into(),
+            Dtype::F32,
+            vec![rows, na],
+            f32_bytes(&b.actions[..rows * na]),
+        ));
+        named.push((
+            "rollout.log_probs".into(),
+            Dtype::F32,
+            vec![rows],
+            f32_bytes(&b.log_probs[..rows]),
+        ));
+        named.push((
+            "rollout.rewards".into(),
+            Dtype::F64,
+            vec![rows],
+            f64_bytes(&b.rewards[..rows]),
+        ));
+        named.push((
+            "rollout.dones".into(),
+            Dtype::U8,
+            vec![rows],
+            b.dones[..rows].iter().map(|&d| d as u8).collect(),
+        ));
+    }
+    named.push(("env.obs".into(), Dtype::F64, vec![n, od], f64_bytes(obs)));
+
+    let a = &learner.adam;
+    let meta = CheckpointMeta {
+        format: FORMAT.into(),
+        version: VERSION,
+        flyonic_version: env!("CARGO_PKG_VERSION").into(),
+        env_kind: env_kind.into(),
+        obs_dim: od,
+        action_dim: na,
+        config_toml: learner.cfg.to_toml_string()?,
+        step: learner.step,
+        updates: learner.updates,
+        adam: AdamMeta {
+            lr: a.lr,
+            beta1: a.beta1,
+            beta2: a.beta2,
+            eps: a.eps,
+            beta_pow: a.beta_pow,
+            steps: a.steps,
+        },
+        policy_rng: learner.policy_rng.clone(),
+        shuffle_rng: learner.shuffle_rng.clone(),
+        obs_norm_count: learner.obs_norm.as_ref().map(|s| s.count),
+        rollout_len: b.len,
+        env_state,
+        run,
+    };
+    let mut md = HashMap::new();
+    md.insert("format".to_string(), FORMAT.to_string());
+    md.insert("env".to_string(), env_kind.to_string());
+    md.insert("step".to_string(), learner.step.to_string());
+    md.insert(
+        "flyonic".to_string(),
+        serde_json::to_string(&meta)
+            .map_err(|e| Error::Other(format!("cannot encode checkpoint metadata: {e}")))?,
+    );
+    let views = named
+        .iter()
+        .map(|(name, dt, shape, data)| {
+            safetensors::tensor::TensorView::new(*dt, shape.clone(), data)
+                .map(|v| (name.clone(), v))
+                .map_err(|e| Error::Other(format!("tensor {name}: {e}")))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let bytes = safetensors::serialize(views, Some(md))
+        .map_err(|e| Error::Other(format!("cannot encode checkpoint: {e}")))?;
+    write_atomic(path, &bytes)
+}
+
+/// A checkpoint read from disk (tensors are decoded on demand).
+pub struct Checkpoint {
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// Its metadata.
+    pub meta: CheckpointMeta,
+    /// The embedded training config.
+    pub config: TrainConfig,
+    bytes: Vec<u8>,
+}
+
+impl Checkpoint {
+    /// Read and check a checkpoint file: a valid safetensors file with flyonic metadata of this
+    /// version and a valid embedded config.
+    pub fn read(path: &Path) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let parse = |message: String| Error::Parse {
+            path: path.to_path_buf(),
+            message,
+        };
+        let (_, md) = SafeTensors::read_metadata(&bytes).map_err(|e| {
+            parse(format!(
+                "not a valid safetensors file ({e:?}); the file is corrupt or truncated"
+            ))
+        })?;
+        SafeTensors::deserialize(&bytes).map_err(|e| {
+            parse(format!(
+                "not a valid safetensors file ({e:?}); the file is corrupt or truncated"
+            ))
+        })?;
+        let json = md
+            .metadata()
+            .as_ref()
+            .and_then(|m| m.get("flyonic"))
+            .ok_or_else(|| {
+                parse("a safetensors file but not a flyonic PPO checkpoint (no `flyonic` metadata)".into())
+            })?;
+        let meta: CheckpointMeta = serde_json::from_str(json)
+            .map_err(|e| parse(format!("checkpoint metadata does not parse: {e}")))?;
+        if meta.format != FORMAT || meta.version != VERSION {
+            return Err(parse(format!(
+                "checkpoint format {} v{} is not supported (this build reads {FORMAT} v{VERSION})",
+                meta.format, meta.version
+            )));
+        }
+        let config = TrainConfig::from_toml_str(&meta.config_toml, path)
+            .map_err(|e| parse(format!("the embedded training config is invalid: {e}")))?;
+        Ok(Checkpoint {
+            path: path.to_path_buf(),
+            meta,
+            config,
+            bytes,
+        })
+    }
+
+    fn tensors(&self) -> SafeTensors<'_> {
+        SafeTensors::deserialize(&self.bytes).expect("validated in Checkpoint::read")
+    }
+
+    fn err(&self, msg: String) -> Error {
+        Error::Other(format!("{}: {msg}", self.path.display()))
+    }
+
+    fn read_f32(&self, name: &str, shape: &[usize]) -> Result<Vec<f32>> {
+        let st = self.tensors();
+        let t = st
+            .tensor(name)
+            .map_err(|_| self.err(format!("tensor `{name}` is missing")))?;
+        if t.dtype() != Dtype::F32 {
+            return Err(self.err(format!("tensor `{name}` is {:?}, expected F32", t.dtype())));
+        }
+        if t.shape() != shape {
+            return Err(self.err(format!(
+                "tensor `{name}` has shape {:?}, the network needs {shape:?}",
+                t.shape()
+            )));
+        }
+        Ok(t.data()
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect())
+    }
+
+    fn read_f64(&self, name: &str, len: usize) -> Result<Vec<f64>> {
+        let st = self.tensors();
+        let t = st
+            .tensor(name)
+            .map_err(|_| self.err(format!("tensor `{name}` is missing")))?;
+        if t.dtype() != Dtype::F64 || t.shape().iter().product::<usize>() != len {
+            return Err(self.err(format!(
+                "tensor `{name}` is {:?} {:?}, expected F64 with {len} values",
+                t.dtype(),
+                t.shape()
+            )));
+        }
+        Ok(t.data()
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect())
+    }
+
+    /// Refuse a checkpoint made for other observation/action sizes, naming both environments.
+    pub fn check_dims(&self, env_kind: &str, obs_dim: usize, action_dim: usize) -> Result<()> {
+        let m = &self.meta;
+        if m.obs_dim != obs_dim || m.action_dim != action_dim {
+            return Err(self.err(format!(
+                "trained for env `{}` (observations {}, actions {}); this env `{env_kind}` has observations \
+                 {obs_dim}, actions {action_dim}",
+                m.env_kind, m.obs_dim, m.action_dim
+            )));
+        }
+        Ok(())
+    }
+
+    /// Copy the weights into `net` (same sizes required; every tensor is checked).
+    pub fn load_weights(&self, net: &mut ActorCritic<f32>) -> Result<()> {
+        self.check_dims(&self.meta.env_kind, net.obs_dim(), net.action_dim())?;
+        for t in net.tensors().to_vec() {
+            let v = self.read_f32(&t.name, &t.shape).map_err(|e| {
+                Error::Other(format!(
+                    "{e} (checkpoint network: hidden {:?}, {:?})",
+                    self.config.policy.hidden, self.config.policy.log_std
+                ))
+            })?;
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(self.err(format!(
+                    "tensor `{}` holds a non-finite value at index {i}; the checkpoint is corrupt",
+                    t.name
+                )));
+            }
+            net.params[t.offset..t.offset + t.len()].copy_from_slice(&v);
+        }
+        Ok(())
+    }
+
+    /// Copy ADAM's moments and scalars into `adam` (sized for `net`).
+    pub fn load_adam(&self, net: &ActorCritic<f32>, adam: &mut Adam<f32>) -> Result<()> {
+        for t in net.tensors() {
+            let r = t.offset..t.offset + t.len();
+            adam.m[r.clone()]
+                .copy_from_slice(&self.read_f32(&format!("optimizer.exp_avg.{}", t.name), &t.shape)?);
+            adam.v[r].copy_from_slice(&self.read_f32(&format!("optimizer.exp_avg_sq.{}", t.name), &t.shape)?);
+        }
+        let a = &self.meta.adam;
+        (adam.beta1, adam.beta2, adam.eps, adam.beta_pow, adam.steps) =
+            (a.beta1, a.beta2, a.eps, a.beta_pow, a.steps);
+        Ok(())
+    }
+
+    /// The observation statistics, if the policy was trained with them.
+    pub fn obs_norm(&self) -> Result<Option<RunningMeanStd>> {
+        match self.meta.obs_norm_count {
+            None => Ok(None),
+            Some(count) => {
+                let d = self.meta.obs_dim;
+                Ok(Some(RunningMeanStd {
+                    mean: self.read_f64("obs_norm.mean", d)?,
+                    var: self.read_f64("obs_norm.var", d)?,
+                    count,
+                }))
+            }
+        }
+    }
+
+    /// The trained policy, ready to act (networks from the embedded config).
+    pub fn policy(&self) -> Result<Policy> {
+        let spec = self.config.network_spec(self.meta.obs_dim, self.meta.action_dim);
+        let mut net = ActorCritic::<f32>::zeros(&spec)?;
+        self.load_weights(&mut net)?;
+        Ok(Policy::new(net, self.obs_norm()?, self.config.action_squash()))
+    }
+
+    /// Restore everything a resumed run needs into `learner` (built from the same config).
+    /// Returns the saved current observations.
+    pub fn restore(&self, learner: &mut Learner) -> Result<Vec<f64>> {
+        self.load_weights(&mut learner.net)?;
+        self.load_adam(&learner.net, &mut learner.adam)?;
+        learner.adam.lr = self.meta.adam.lr;
+        learner.obs_norm = self.obs_norm()?;
+        learner.policy_rng = self.meta.policy_rng.clone();
+        learner.shuffle_rng = self.meta.shuffle_rng.clone();
+        learner.step = self.meta.step;
+        learner.updates = self.meta.updates;
+        let b = &mut learner.buffer;
+        let (n, od, na) = (b.num_envs, b.obs_dim, b.action_dim);
+        let len = self.meta.rollout_len;
+        if len > b.steps + 1 {
+            return Err(self.err(format!(
+                "rollout length {len} exceeds the buffer ({} slots)",
+                b.steps + 1
+            )));
+        }
+        let rows = len * n;
+        if rows > 0 {
+            b.obs[..rows * od].copy_from_slice(&self.read_f32("rollout.obs", &[rows, od])?);
+            b.actions[..rows * na].copy_from_slice(&self.read_f32("rollout.actions", &[rows, na])?);
+            b.log_probs[..rows].copy_from_slice(&self.read_f32("rollout.log_probs", &[rows])?);
+            b.rewards[..rows].copy_from_slice(&self.read_f64("rollout.rewards", rows)?);
+            let st = self.tensors();
+            let d = st
+                .tensor("rollout.dones")
+                .map_err(|_| self.err("tensor `rollout.dones` is missing".into()))?;
+            if d.data().len() != rows {
+                return Err(self.err("tensor `rollout.dones` has the wrong length".into()));
+            }
+            b.dones[..rows]
+                .iter_mut()
+                .zip(d.data())
+                .for_each(|(x, &v)| *x = v != 0);
+        }
+        b.len = len;
+        self.read_f64("env.obs", n * od)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn toy() -> TrainConfig {
+        TrainConfig::from_toml_str(
+            include_str!("../../configs/point_mass.toml"),
+            Path::new("point_mass.toml"),
+        )
+        .unwrap()
+    }
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("flyonic-ckpt-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d.join("c.safetensors")
+    }
+
+    #[test]
+    fn weights_round_trip_and_pytorch_layout() {
+        let cfg = toy();
+        let l = Learner::new(&cfg, 2, 1).unwrap();
+        let p = tmp("rt");
+        save(&p, &l, "point_mass", &[0.0; 16], None, serde_json::Value::Null).unwrap();
+        let c = Checkpoint::read(&p).unwrap();
+        assert_eq!(
+            (c.meta.env_kind.as_str(), c.meta.obs_dim, c.meta.step),
+            ("point_mass", 2, 0)
+        );
+        let pol = c.policy().unwrap();
+        assert_eq!(pol.net.params, l.net.params);
+        // `actor.trunk.0.weight` is [32, 2] row-major: element (o, i) at o·2 + i, as torch.nn.Linear.
+        let bytes = std::fs::read(&p).unwrap();
+        let st = SafeTensors::deserialize(&bytes).unwrap();
+        let w = st.tensor("actor.trunk.0.weight").unwrap();
+        assert_eq!(w.shape(), &[32, 2]);
+        let l0 = &l.net.actor().layers()[0];
+        let w01 = f32::from_le_bytes(w.data()[4..8].try_into().unwrap());
+        assert_eq!(w01, l.net.params[l0.weight + 1]);
+        assert!(st.names().contains(&"optimizer.exp_avg.critic.out.bias"));
+    }
+
+    #[test]
+    fn corrupt_and_mismatched_files_are_refused_clearly() {
+        let cfg = toy();
+        let l = Learner::new(&cfg, 2, 1).unwrap();
+        let p = tmp("bad");
+        save(&p, &l, "point_mass", &[0.0; 16], None, serde_json::Value::Null).unwrap();
+        let mut bytes = std::fs::read(&p).unwrap();
+        // Truncated file.
+        std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
+        let e = Checkpoint::read(&p).err().unwrap().to_string();
+        assert!(e.contains("corrupt or truncated"), "{e}");
+        // Not a safetensors file at all.
+        std::fs::write(&p, b"hello world, definitely not a checkpoint").unwrap();
+        assert!(Checkpoint::read(&p)
+            .err()
+            .unwrap()
+            .to_string()
+            .contains("not a valid safetensors"));
+        // Other sizes: a network with other hidden widths refuses the weights, naming the tensor.
+        bytes.truncate(bytes.len());
+        std::fs::write(&p, &bytes).unwrap();
+        let c = Checkpoint::read(&p).unwrap();
+        let mut other = cfg.clone();
+        other.policy.hidden = vec![16, 16];
+        let mut net = ActorCritic::<f32>::zeros(&other.network_spec(2, 1)).unwrap();
+        let e = c.load_weights(&mut net).unwrap_err().to_string();
+        assert!(
+            e.contains("actor.trunk.0.weight") && e.contains("[32, 2]") && e.contains("[16, 2]"),
+            "{e}"
+        );
+        // Other env sizes.
+        let e = c.check_dims("quadrotor3d", 21, 4).unwrap_err().to_string();
+        assert!(
+            e.contains("point_mass") && e.contains("quadrotor3d") && e.contains("21"),
+            "{e}"
+        );
+    }
+}

@@ -1,0 +1,253 @@
+//! The learner: networks, optimiser, random streams and the rollout, advanced one vector step at
+//! a time (the RLZoo `_run` loop of spec §7.3).
+//!
+//! One [`Learner::step`]:
+//! 1. (optional) merge the observations into the running statistics;
+//! 2. act: `u ~ π(·|s)` for all N envs with the policy RNG; store (s, u, log π(u|s)) in the next slot;
+//! 3. if the rollout is full (T + 1 slots): run the PPO update; then with RLZoo timing the slot
+//!    just filled becomes slot 0 of the next rollout and its (pre-update) action is flown, with
+//!    fresh timing the rollout restarts and the action is re-sampled from the updated policy;
+//! 4. step the envs with the squashed actions (auto-reset) and store reward and done.
+//!
+//! Random streams (all `ChaCha8Rng::seed_from_u64(seed)` with their own stream number): network
+//! initialisation 0, action sampling 1, minibatch shuffling 2; the envs draw from their own
+//! streams of `seed` (see [`crate::env::env_rng`]).
+
+use super::config::{ActionTiming, LrSchedule, TrainConfig};
+use super::ppo::{PpoUpdater, UpdateStats};
+use super::rollout::RolloutBuffer;
+use crate::env::VecEnvironment;
+use crate::policy::{Acting, ActionSquash, ActorCritic, Adam, Policy, RunningMeanStd};
+use crate::Result;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::time::{Duration, Instant};
+
+/// Stream numbers of the learner's RNGs.
+pub const STREAM_INIT: u64 = 0;
+/// See [`STREAM_INIT`].
+pub const STREAM_POLICY: u64 = 1;
+/// See [`STREAM_INIT`].
+pub const STREAM_SHUFFLE: u64 = 2;
+/// Stream of the evaluation's action noise (seeded with `eval.seed`).
+pub const STREAM_EVAL: u64 = 3;
+
+/// A seeded stream.
+pub fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(stream);
+    r
+}
+
+/// Wall time spent in each phase (for benchmarks and the progress line).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Acting (normalise, forward, sample).
+    pub act: Duration,
+    /// Stepping the environments.
+    pub env: Duration,
+    /// PPO updates (values, GAE and the epochs).
+    pub update: Duration,
+}
+
+/// Networks, optimiser, RNGs, rollout and counters (see the module docs).
+pub struct Learner {
+    /// The run's configuration.
+    pub cfg: TrainConfig,
+    /// Actor and critic.
+    pub net: ActorCritic<f32>,
+    /// ADAM over all parameters.
+    pub adam: Adam<f32>,
+    /// Running observation statistics (when `policy.obs_norm`).
+    pub obs_norm: Option<RunningMeanStd>,
+    /// Action-sampling RNG.
+    pub policy_rng: ChaCha8Rng,
+    /// Minibatch-shuffle RNG.
+    pub shuffle_rng: ChaCha8Rng,
+    /// The rollout in progress.
+    pub buffer: RolloutBuffer,
+    /// Vector steps taken in this run.
+    pub step: u64,
+    /// Updates done in this run.
+    pub updates: u64,
+    /// Time per phase.
+    pub times: PhaseTimes,
+    squash: ActionSquash,
+    acting: Acting,
+    updater: PpoUpdater,
+    actions: Vec<f64>,
+    rewards: Vec<f64>,
+    dones: Vec<bool>,
+    truncated: Vec<bool>,
+}
+
+impl Learner {
+    /// Fresh networks (Glorot init from stream 0 of `cfg.seed`) for an env of these sizes.
+    pub fn new(cfg: &TrainConfig, obs_dim: usize, action_dim: usize) -> Result<Self> {
+        cfg.validate_for_env(obs_dim, action_dim)?;
+        let net = ActorCritic::<f32>::new(
+            &cfg.network_spec(obs_dim, action_dim),
+            &mut stream(cfg.seed, STREAM_INIT),
+        )?;
+        let p = &cfg.ppo;
+        let n = p.num_envs;
+        Ok(Learner {
+            adam: Adam::new(net.num_params(), p.lr, p.adam_beta1, p.adam_beta2, p.adam_eps),
+            obs_norm: cfg.policy.obs_norm.then(|| RunningMeanStd::new(obs_dim)),
+            policy_rng: stream(cfg.seed, STREAM_POLICY),
+            shuffle_rng: stream(cfg.seed, STREAM_SHUFFLE),
+            buffer: RolloutBuffer::new(p.rollout_steps, n, obs_dim, action_dim),
+            step: 0,
+            updates: 0,
+            times: PhaseTimes::default(),
+            squash: cfg.action_squash(),
+            acting: Acting::new(&net, n),
+            updater: PpoUpdater::new(&net, cfg),
+            actions: vec![0.0; n * action_dim],
+            rewards: vec![0.0; n],
+            dones: vec![false; n],
+            truncated: vec![false; n],
+            net,
+            cfg: cfg.clone(),
+        })
+    }
+
+    /// Rewards of the last step.
+    pub fn last_rewards(&self) -> &[f64] {
+        &self.rewards
+    }
+
+    /// Episode ends of the last step.
+    pub fn last_dones(&self) -> &[bool] {
+        &self.dones
+    }
+
+    /// The learning rate for the update at the current step.
+    fn lr_now(&self) -> f64 {
+        match self.cfg.ppo.lr_schedule {
+            LrSchedule::Constant => self.cfg.ppo.lr,
+            LrSchedule::Linear => {
+                self.cfg.ppo.lr * (1.0 - self.step as f64 / self.cfg.train.total_steps as f64).max(0.0)
+            }
+        }
+    }
+
+    fn act(&mut self, obs: &[f64]) {
+        let n = self.cfg.ppo.num_envs;
+        self.acting.act(
+            &self.net,
+            self.obs_norm.as_ref(),
+            &self.squash,
+            obs,
+            n,
+            false,
+            &mut self.policy_rng,
+            &mut self.actions,
+        );
+        self.buffer.push_act(
+            self.acting.net_inputs(n),
+            self.acting.raw_actions(n),
+            self.acting.log_probs(n),
+        );
+    }
+
+    /// One vector step (module docs). `obs` holds the current observations and is overwritten with
+    /// the next ones. Returns the update's statistics when an update ran.
+    pub fn step(&mut self, env: &mut dyn VecEnvironment, obs: &mut [f64]) -> Result<Option<UpdateStats>> {
+        let n = self.cfg.ppo.num_envs;
+        let t0 = Instant::now();
+        if let Some(s) = &mut self.obs_norm {
+            s.update(obs, n);
+        }
+        self.act(obs);
+        let mut stats = None;
+        let t1 = Instant::now();
+        self.times.act += t1 - t0;
+        if self.buffer.is_full() {
+            self.adam.lr = self.lr_now();
+            stats = Some(self.updater.update(
+                &mut self.net,
+                &mut self.adam,
+                &mut self.buffer,
+                &self.cfg,
+                &mut self.shuffle_rng,
+            )?);
+            self.updates += 1;
+            match self.cfg.ppo.action_timing {
+                ActionTiming::Rlzoo => self.buffer.carry_last(),
+                ActionTiming::Fresh => {
+                    self.buffer.clear();
+                    self.act(obs);
+                }
+            }
+        }
+        let t2 = Instant::now();
+        self.times.update += t2 - t1;
+        env.step(
+            &self.actions,
+            obs,
+            &mut self.rewards,
+            &mut self.dones,
+            &mut self.truncated,
+        );
+        self.buffer.push_outcome(&self.rewards, &self.dones);
+        self.step += 1;
+        self.times.env += t2.elapsed();
+        Ok(stats)
+    }
+
+    /// A copy of the current policy for acting (evaluation).
+    pub fn policy(&self) -> Policy {
+        Policy::new(self.net.clone(), self.obs_norm.clone(), self.squash.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trainer::evaluate::evaluate;
+    use crate::trainer::toy_env::{PointMassConfig, PointMassVec};
+
+    fn toy_cfg() -> TrainConfig {
+        TrainConfig::from_toml_str(
+            include_str!("../../configs/point_mass.toml"),
+            std::path::Path::new("point_mass.toml"),
+        )
+        .unwrap()
+    }
+
+    fn eval_success(l: &Learner) -> f64 {
+        let mut env = PointMassVec::new(&PointMassConfig::default(), 8, 999);
+        let mut p = l.policy();
+        evaluate(&mut p, &mut env, 64, true, &mut stream(5, STREAM_EVAL))
+            .unwrap()
+            .success_rate
+    }
+
+    /// PPO on the 1-D point mass: the deterministic policy goes from mostly failing to reaching
+    /// (nearly) every target within 30 updates.
+    #[test]
+    fn ppo_learns_the_point_mass() {
+        let cfg = toy_cfg();
+        let mut env = PointMassVec::new(&PointMassConfig::default(), 8, cfg.seed);
+        let mut l = Learner::new(&cfg, 2, 1).unwrap();
+        let before = eval_success(&l);
+        let mut obs = vec![0.0; 16];
+        env.reset_all(&mut obs);
+        let mut kl = Vec::new();
+        while l.updates < 30 {
+            if let Some(st) = l.step(&mut env, &mut obs).unwrap() {
+                assert!(st.grad_norm.is_finite() && st.approx_kl.is_finite());
+                kl.push(st.approx_kl);
+            }
+        }
+        let after = eval_success(&l);
+        eprintln!("point mass success {before} → {after}");
+        assert!(before < 0.6 && after > 0.9, "success {before} → {after}");
+        assert_eq!(
+            l.step,
+            30 * 64 + 1,
+            "the k-th update runs at vector step k·T + 1 (RLZoo timing)"
+        );
+    }
+}
