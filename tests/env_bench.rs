@@ -25,11 +25,16 @@ fn env_steps_per_second() {
 #[test]
 #[ignore = "benchmark; run by hand with --release --ignored --nocapture"]
 fn env_single_only() {
+    // Interleaved, best of 5: the physics alone (crazyflie_model + rigid_body_simple) and the
+    // whole single-env step, so that the env's own share can be read off on a busy machine.
     let cfg = flyonic::env::EnvConfig::quadrotor3d();
-    let p = flyonic::bench::crazyflie_physics(20_000_000);
-    println!("physics only {:>12.0} steps/s", p.per_second());
-    let t = flyonic::env::bench::quadrotor3d_single(&cfg, 20_000_000).unwrap();
-    println!("single env   {:>12.0} steps/s", t.per_second());
+    let (mut best_p, mut best_e) = (0.0f64, 0.0f64);
+    for _ in 0..5 {
+        best_p = best_p.max(flyonic::bench::crazyflie_physics(5_000_000).per_second());
+        best_e = best_e.max(flyonic::env::bench::quadrotor3d_single(&cfg, 5_000_000).unwrap().per_second());
+    }
+    println!("physics only {best_p:>12.0} steps/s ({:.1} ns)", 1e9 / best_p);
+    println!("single env   {best_e:>12.0} steps/s ({:.1} ns)", 1e9 / best_e);
 }
 
 #[test]

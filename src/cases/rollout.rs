@@ -244,7 +244,7 @@ pub fn random_case(
         }
         c
     };
-    let g_norm = cfg.gravity_w().norm();
+    let g_norm = crate::env::controller::gravity_magnitude(&cfg);
     let hover = if kind.is_quadrotor() {
         crate::env::Quadrotor {
             params: crate::params::CrazyflieParams::with_coefficients(cfg.coefficients),

@@ -1,14 +1,171 @@
 //! `flyonic eval`.
 
+use flyonic::trainer::evaluate::{run_episodes, EvalMetrics};
+use flyonic::trainer::learner::{stream, STREAM_EVAL};
+use flyonic::trainer::{load_policy, EnvChoice};
+use flyonic::Error;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `flyonic eval`.
 #[derive(clap::Args)]
-pub struct EvalArgs {}
+#[command(after_help = "\
+Examples:
+  flyonic eval runs/quadrotor3d_slow/checkpoint.safetensors
+  flyonic eval runs/office_fast/checkpoint.safetensors --episodes 30 --json
+  flyonic eval POLICY --env office --deterministic
+  flyonic eval POLICY --trajectories courses.json     # [[[x,y,z], ...], ...]: one episode per course
+
+Metrics (spec §7.5): success rate (every waypoint reached in order), average velocity of the
+successful flights (path length / completion time), average and best completion time of the
+successful flights, mean episode return. Without a success the velocity and times are NaN (null
+in --json). The policy samples its actions, as in the original, unless --deterministic.")]
+pub struct EvalArgs {
+    /// A checkpoint written by `flyonic train` (it records the env and config it was trained for).
+    #[arg(value_name = "POLICY")]
+    policy: PathBuf,
+    /// Evaluate on another environment: a kind (quadrotor3d, vtol2d, office, point_mass; the
+    /// trained phase is kept) or an env TOML file. Default: the one the policy was trained on.
+    #[arg(long, value_name = "KIND|FILE")]
+    env: Option<String>,
+    /// Test episodes (default: the training config's eval.episodes, 200; office 30).
+    #[arg(long, value_name = "N")]
+    episodes: Option<usize>,
+    /// Seed of the test courses and the action noise (default: the config's eval.seed, the
+    /// test set of the training run's evaluations).
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
+    /// JSON list of courses, each a list of N + 1 points [x, y, z] (the last one the dummy
+    /// point); one episode per course.
+    #[arg(long, value_name = "FILE")]
+    trajectories: Option<PathBuf>,
+    /// Fly the mean action instead of sampling.
+    #[arg(long)]
+    deterministic: bool,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn num(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        serde_json::json!(x)
+    } else {
+        serde_json::Value::Null
+    }
+}
 
 /// Run `flyonic eval`.
-pub fn run(_args: EvalArgs) -> flyonic::Result<ExitCode> {
-    Err(flyonic::Error::Other(
-        "`flyonic eval` is not implemented yet".into(),
-    ))
+pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
+    let mut loaded = load_policy(&args.policy)?;
+    let cfg = &loaded.config;
+    let mut table = cfg.env.clone();
+    if let Some(e) = &args.env {
+        let p = std::path::Path::new(e);
+        if e.ends_with(".toml") || p.is_file() {
+            let text = std::fs::read_to_string(p).map_err(|err| Error::io(p, err))?;
+            table = toml::from_str(&text).map_err(|err| Error::Parse {
+                path: p.into(),
+                message: err.to_string(),
+            })?;
+        } else if Some(e.as_str()) != table.get("env").and_then(|v| v.as_str()) {
+            let mut t = toml::Table::new();
+            t.insert("env".into(), toml::Value::String(e.clone()));
+            if let Some(phase) = cfg.env.get("phase") {
+                if e != "point_mass" {
+                    t.insert("phase".into(), phase.clone());
+                }
+            }
+            table = t;
+        }
+    }
+    let choice = EnvChoice::parse(&table)?;
+    let seed = args.seed.unwrap_or(cfg.eval.seed);
+    let n = cfg.ppo.num_envs;
+    let (mut env, episodes) = match &args.trajectories {
+        Some(path) => {
+            if args.episodes.is_some() {
+                return Err(Error::invalid(
+                    "--episodes",
+                    args.episodes.unwrap_or(0),
+                    "not allowed with --trajectories (one episode per course)",
+                ));
+            }
+            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+            let courses: Vec<Vec<[f64; 3]>> = serde_json::from_str(&text).map_err(|e| Error::Parse {
+                path: path.clone(),
+                message: format!("expected a JSON list of courses, each a list of [x, y, z] points: {e}"),
+            })?;
+            if courses.is_empty() {
+                return Err(Error::invalid(
+                    "--trajectories",
+                    path.display(),
+                    "holds no course",
+                ));
+            }
+            let k = courses.len();
+            (choice.make_course_env(n, &courses)?, k)
+        }
+        None => {
+            let k = args.episodes.unwrap_or(cfg.eval.episodes);
+            if k == 0 {
+                return Err(Error::invalid("--episodes", k, "must be ≥ 1"));
+            }
+            (choice.make_vec_env(n, seed, cfg.threads)?, k)
+        }
+    };
+    let (od, na) = (env.obs_dim(), env.action_dim());
+    if (od, na) != (loaded.policy.obs_dim(), loaded.policy.action_dim()) {
+        return Err(Error::Other(format!(
+            "{}: trained for env `{}` (observations {}, actions {}); env `{}` has observations {od}, actions {na}",
+            args.policy.display(),
+            loaded.env_kind,
+            loaded.policy.obs_dim(),
+            loaded.policy.action_dim(),
+            choice.kind_name()
+        )));
+    }
+    let mut rng = stream(seed, STREAM_EVAL);
+    let eps = run_episodes(
+        &mut loaded.policy,
+        env.as_mut(),
+        episodes,
+        args.deterministic,
+        &mut rng,
+    )?;
+    let m = EvalMetrics::from_episodes(&eps);
+    if args.json {
+        let o = serde_json::json!({
+            "episodes": m.episodes,
+            "success_rate": num(m.success_rate),
+            "avg_velocity": num(m.avg_velocity),
+            "avg_completion_time": num(m.avg_completion_time),
+            "best_completion_time": num(m.best_completion_time),
+            "mean_return": num(m.mean_return),
+        });
+        println!("{o}");
+    } else {
+        println!(
+            "policy                {} ({}, step {})",
+            args.policy.display(),
+            loaded.env_kind,
+            loaded.step
+        );
+        println!(
+            "env                   {}, {} episodes, seed {seed}, {}",
+            choice.kind_name(),
+            m.episodes,
+            if args.deterministic {
+                "deterministic"
+            } else {
+                "stochastic"
+            }
+        );
+        println!("success rate          {:.4}", m.success_rate);
+        println!("avg velocity          {:.4} m/s", m.avg_velocity);
+        println!("avg completion time   {:.4} s", m.avg_completion_time);
+        println!("best completion time  {:.4} s", m.best_completion_time);
+        println!("mean return           {:.4}", m.mean_return);
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -1,10 +1,11 @@
-//! `flyonic fly`: one episode with a simple controller (or, later, a trained policy); writes the
-//! trajectory as CSV and JSON and a plot as SVG.
+//! `flyonic fly`: one episode with a simple controller or a trained policy; writes the trajectory
+//! as CSV and JSON and a plot as SVG.
 
 use flyonic::env::config::{EnvConfig, EnvKind, Phase};
 use flyonic::env::{env_rng, make_env, rollout, Controller, HoverController, RandomController};
+use flyonic::trainer::{EnvChoice, PolicyController};
 use flyonic::Error;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `flyonic fly`.
@@ -14,6 +15,7 @@ Examples:
   flyonic fly --env quadrotor3d --controller hover --out runs/hover
   flyonic fly --env vtol2d --controller random --seed 7 --out runs/vtol-random
   flyonic fly --config my_env.toml --controller hover --out runs/custom
+  flyonic fly --controller runs/train/policy.safetensors --out runs/policy   (env of the policy)
 
 Writes DIR/trajectory.csv (one row per step), DIR/trajectory.json (course, every state, summary)
 and DIR/trajectory.svg (top and side view of the path with the waypoints and their r_tol circles,
@@ -29,10 +31,10 @@ pub struct FlyArgs {
     #[arg(long, value_enum)]
     phase: Option<Phase>,
     /// `hover` (constant hover thrust), `random` (uniform in the declared action space) or the
-    /// path of a trained policy file.
+    /// path of a trained policy file (flown in the env it was trained on unless --config).
     #[arg(long, value_name = "hover|random|PATH", default_value = "hover")]
     controller: String,
-    /// Seed of the waypoint draw (env stream 0) and of the random controller (stream 1).
+    /// Seed of the waypoint draw (env stream 0) and of the controller's noise.
     #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
     /// Output directory (created if needed).
@@ -41,35 +43,33 @@ pub struct FlyArgs {
     /// Stop after this many steps even if the episode has not ended.
     #[arg(long, value_name = "N", default_value_t = 100_000)]
     max_steps: usize,
+    /// With a policy file: act with the mean action instead of sampling (the original samples).
+    #[arg(long)]
+    deterministic: bool,
 }
 
 /// Run `flyonic fly`.
 pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
-    let mut cfg = match &args.config {
-        Some(path) => EnvConfig::from_toml_file(path)?,
-        None => EnvConfig::default_for(args.env),
+    let given = args.config.as_deref().map(EnvConfig::from_toml_file).transpose()?;
+    let (mut cfg, policy) = match args.controller.as_str() {
+        "hover" | "random" => (given.unwrap_or_else(|| EnvConfig::default_for(args.env)), None),
+        path => {
+            let (controller, cfg) = load_policy(Path::new(path), &args, given)?;
+            (cfg, Some(controller))
+        }
     };
     if let Some(p) = args.phase {
         cfg.phase = p;
     }
     let mut env = make_env(&cfg)?;
     let spec = env.spec();
-    let mut controller: Box<dyn Controller> = match args.controller.as_str() {
-        "hover" => Box::new(HoverController::for_config(&cfg)?),
-        "random" => Box::new(RandomController::with_rng(
-            spec.action_space.clone(),
-            env_rng(args.seed, 1),
-        )),
-        path => return Err(policy_not_available(path)),
+    let mut controller: Box<dyn Controller> = match policy {
+        Some(p) => Box::new(p),
+        None if args.controller == "hover" => Box::new(HoverController::for_config(&cfg)?),
+        None => Box::new(RandomController::with_rng(spec.action_space.clone(), env_rng(args.seed, 1))),
     };
     let mut rng = env_rng(args.seed, 0);
-    let traj = rollout::fly(
-        env.as_mut(),
-        controller.as_mut(),
-        &mut rng,
-        args.seed,
-        args.max_steps,
-    )?;
+    let traj = rollout::fly(env.as_mut(), controller.as_mut(), &mut rng, args.seed, args.max_steps)?;
     let files = traj.write_files(&args.out)?;
     let steps = traj.points.len() - 1;
     println!(
@@ -82,8 +82,7 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
         traj.points.last().map_or(1, |p| p.reached),
         traj.n_targets,
         traj.episode_return,
-        traj.completion_time
-            .map_or(String::new(), |t| format!(", completion time {t:.3} s")),
+        traj.completion_time.map_or(String::new(), |t| format!(", completion time {t:.3} s")),
     );
     for f in files {
         println!("wrote {}", f.display());
@@ -91,18 +90,50 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// A policy file as controller. The trainer's loader (`flyonic::trainer::load_policy_controller`)
-/// plugs in here once it exists.
-fn policy_not_available(path: &str) -> Error {
-    let exists = std::path::Path::new(path).exists();
-    Error::invalid(
-        "--controller",
-        path,
-        if exists {
-            "flying a trained policy file is not available yet (the trainer's policy loader is not \
-             part of this build); use `hover` or `random`"
-        } else {
-            "must be `hover`, `random` or the path of a trained policy file (no such file)"
+/// A trained policy as controller, and the env config to fly: `--config` if given (it must have
+/// the policy's observation and action sizes), else the config the policy was trained with.
+fn load_policy(
+    path: &Path,
+    args: &FlyArgs,
+    given: Option<EnvConfig>,
+) -> flyonic::Result<(PolicyController, EnvConfig)> {
+    if !path.exists() {
+        return Err(Error::invalid(
+            "--controller",
+            path.display(),
+            "must be `hover`, `random` or the path of a trained policy file (no such file)",
+        ));
+    }
+    let (controller, loaded) = PolicyController::load(path, args.seed, args.deterministic)?;
+    let cfg = match given {
+        Some(c) => c,
+        None => match EnvChoice::parse(&loaded.config.env)? {
+            EnvChoice::Flight(c) => *c,
+            other => {
+                return Err(Error::invalid(
+                    "--controller",
+                    path.display(),
+                    format!(
+                        "the policy was trained on `{}`, which `flyonic fly` cannot fly; pass --config",
+                        other.kind_name()
+                    ),
+                ))
+            }
         },
-    )
+    };
+    let spec = make_env(&cfg)?.spec();
+    let (obs, act) = (loaded.policy.obs_dim(), loaded.policy.action_dim());
+    if (obs, act) != (spec.obs_dim(), spec.action_dim()) {
+        return Err(Error::invalid(
+            "--controller",
+            path.display(),
+            format!(
+                "the policy maps {obs} observations to {act} actions, but {} has {} and {}",
+                cfg.env.name(),
+                spec.obs_dim(),
+                spec.action_dim()
+            ),
+        ));
+    }
+    Ok((controller, cfg))
 }

@@ -15,7 +15,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 fn hover_actions(cfg: &EnvConfig) -> Result<f64> {
-    Ok(Quadrotor::from_config(cfg)?.hover_action(cfg.gravity_w().norm()))
+    Ok(Quadrotor::from_config(cfg)?.hover_action(super::controller::gravity_magnitude(cfg)))
 }
 
 #[inline]

@@ -31,7 +31,7 @@ impl HoverController {
     /// [f_min, f_max] ([`PlanarTailsitter::hover_thrust`]). With gravity off this is the lowest
     /// command (the Crazyflie still makes its thrust floor C per motor).
     pub fn for_config(cfg: &EnvConfig) -> Result<Self> {
-        let g = cfg.gravity_w().norm();
+        let g = gravity_magnitude(cfg);
         let action = if cfg.env.is_quadrotor() {
             vec![Quadrotor::from_config(cfg)?.hover_action(g); 4]
         } else {
@@ -57,6 +57,16 @@ impl Controller for HoverController {
     }
     fn name(&self) -> String {
         format!("hover {:?}", self.action)
+    }
+}
+
+/// `‖g‖`, written `|g_z|` for a vertical gravity vector (`sqrt(g_z²)` can be 1 ulp off).
+pub fn gravity_magnitude(cfg: &EnvConfig) -> f64 {
+    let g = cfg.gravity_w();
+    if g.x == 0.0 && g.y == 0.0 {
+        g.z.abs()
+    } else {
+        g.norm()
     }
 }
 

@@ -11,10 +11,9 @@ use crate::Vec3;
 #[derive(Debug, Clone, Default)]
 pub struct Course {
     points: Vec<Vec3>,
-    /// `d_k = w_{k+1} − w_k`.
-    seg: Vec<Vec3>,
-    /// `‖d_k‖²`, written as the original's `norm(next_gate − gate)^2`.
-    seg_len2: Vec<f64>,
+    /// Segment k: start `w_k`, direction `d_k = w_{k+1} − w_k` and `‖d_k‖²` (written as the
+    /// original's `norm(next_gate − gate)^2`), in one array for the projection loop.
+    seg: Vec<Segment>,
     /// `cum[k] = Σ_{i<k} ‖w_{i+1} − w_i‖`, summed left to right as the original's progress loop.
     cum: Vec<f64>,
     n_targets: usize,
@@ -22,6 +21,22 @@ pub struct Course {
     next: usize,
     reached: Vec<bool>,
     reached_count: usize,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Segment {
+    start: Vec3,
+    dir: Vec3,
+    len2: f64,
+}
+
+impl Segment {
+    /// `progress_along_line(w_k, w_{k+1}, x)`: `w_k + clamp(((x − w_k)·d_k)/‖d_k‖², 0, 1)·d_k`.
+    #[inline]
+    fn closest(&self, x: &Vec3) -> Vec3 {
+        let t = ((x - self.start).dot(&self.dir) / self.len2).clamp(0.0, 1.0);
+        self.start + self.dir * t
+    }
 }
 
 /// The closest point of the course polyline (dummy segment included) to a position.
@@ -67,15 +82,17 @@ impl Course {
     /// Fill the derived tables from `points`.
     fn precompute(&mut self) {
         self.seg.clear();
-        self.seg_len2.clear();
         self.cum.clear();
         let mut acc = 0.0;
         self.cum.push(acc);
         for k in 0..self.points.len() - 1 {
             let d = self.points[k + 1] - self.points[k];
             let n = d.norm();
-            self.seg.push(d);
-            self.seg_len2.push(n * n);
+            self.seg.push(Segment {
+                start: self.points[k],
+                dir: d,
+                len2: n * n,
+            });
             acc += n;
             self.cum.push(acc);
         }
@@ -152,10 +169,10 @@ impl Course {
         // close that their square roots could round to the same value are the roots compared, so
         // the first of equal `‖x − φ‖` wins exactly as in the original.
         let mut seg = 0;
-        let mut point = self.point_on(0, x);
+        let mut point = self.seg[0].closest(x);
         let mut d2 = (x - point).norm_squared();
-        for k in 1..self.seg.len() {
-            let phi = self.point_on(k, x);
+        for (k, s) in self.seg.iter().enumerate().skip(1) {
+            let phi = s.closest(x);
             let e2 = (x - phi).norm_squared();
             if e2 < d2 && (e2 < d2 * (1.0 - 1e-14) || e2.sqrt() < d2.sqrt()) {
                 seg = k;
@@ -170,14 +187,6 @@ impl Course {
         }
     }
 
-    /// `progress_along_line(w_k, w_{k+1}, x)`.
-    #[inline]
-    fn point_on(&self, k: usize, x: &Vec3) -> Vec3 {
-        let g = self.points[k];
-        let d = self.seg[k];
-        let t = ((x - g).dot(&d) / self.seg_len2[k]).clamp(0.0, 1.0);
-        g + d * t
-    }
 
     /// The environments' progress (spec §5.2): `Σ_{i=1..k} ‖w_i − w_{i−1}‖ + ‖w_k − φ‖`.
     #[inline]

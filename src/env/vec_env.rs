@@ -273,6 +273,15 @@ impl<V: Vehicle> VecEnv<V> {
     }
 }
 
+impl<V: Vehicle> std::fmt::Debug for VecEnv<V> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VecEnv")
+            .field("num_envs", &self.n)
+            .field("threads", &self.chunks.len())
+            .finish_non_exhaustive()
+    }
+}
+
 impl<V: Vehicle> Drop for VecEnv<V> {
     fn drop(&mut self) {
         if let Some(pool) = self.pool.take() {

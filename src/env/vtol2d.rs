@@ -24,7 +24,7 @@ pub struct PlanarTailsitter {
 
 impl PlanarTailsitter {
     /// Rotor thrust that holds the weight with the nose up: `m·g/2` per rotor, clamped to
-    /// [f_min, f_max] (0.7357500000000001 N for the ETH tailsitter at g = 9.81).
+    /// [f_min, f_max] (0.73575 N for the ETH tailsitter at g = 9.81).
     pub fn hover_thrust(&self, gravity: f64) -> f64 {
         (self.params.body.mass() * gravity / 2.0).clamp(self.params.f_min, self.params.f_max)
     }

@@ -50,11 +50,12 @@ pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     }
     let raw = (hi - lo) / target.max(1) as f64;
     let mag = 10f64.powf(raw.log10().floor());
+    // The 1-2-5 step nearest to the raw step in log scale.
     let step = [1.0, 2.0, 5.0, 10.0]
         .iter()
         .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
+        .min_by(|a, b| (a / raw).ln().abs().total_cmp(&(b / raw).ln().abs()))
+        .unwrap_or(mag);
     let first = (lo / step).ceil() as i64;
     let last = (hi / step).floor() as i64;
     (first..=last).map(|k| k as f64 * step).collect()
@@ -241,7 +242,10 @@ mod tests {
             vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]
         );
         // 40e6/6 = 6.7e6 per tick wanted: 5e6 (ratio 1.33) is nearer than 1e7 (1.5).
-        assert_eq!(nice_ticks(0.0, 40e6, 6), (0..=8).map(|k| k as f64 * 5e6).collect::<Vec<_>>());
+        assert_eq!(
+            nice_ticks(0.0, 40e6, 6),
+            (0..=8).map(|k| k as f64 * 5e6).collect::<Vec<_>>()
+        );
         // 0.88/4 = 0.22: 0.2 is nearest.
         assert_eq!(nice_ticks(0.05, 0.93, 4), vec![0.2, 0.4, 0.6000000000000001, 0.8]);
         assert_eq!(tick_label(1.5e6), "1.5M");

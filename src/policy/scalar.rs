@@ -154,14 +154,9 @@ impl Real for f64 {
 /// libm's `tanhf` costs ~7 ns per call and does not vectorise; this is ~0.3 ns in the AVX2 loop,
 /// which matters because one PPO update evaluates ~40 million of them.
 #[inline(always)]
+#[allow(clippy::excessive_precision)] // the coefficients as published (8 digits)
 pub fn tanh_f32(x: f32) -> f32 {
-    let x = if x > 9.0 {
-        9.0
-    } else if x < -9.0 {
-        -9.0
-    } else {
-        x
-    };
+    let x = x.clamp(-9.0, 9.0);
     let x2 = x * x;
     let mut p = x2 * -2.760_768_5e-16 + 2.000_187_9e-13;
     p = p * x2 + -8.604_671_5e-11;

@@ -465,6 +465,29 @@ impl Checkpoint {
     }
 }
 
+/// A trained policy with what it was trained for (for `flyonic eval` and `flyonic fly`).
+pub struct LoadedPolicy {
+    /// Ready to act.
+    pub policy: Policy,
+    /// The training config (its `env` table says which environment, `eval` the test protocol).
+    pub config: TrainConfig,
+    /// Environment kind it was trained on.
+    pub env_kind: String,
+    /// Vector steps it was trained for.
+    pub step: u64,
+}
+
+/// Load a policy from a checkpoint file.
+pub fn load_policy(path: &Path) -> Result<LoadedPolicy> {
+    let ck = Checkpoint::read(path)?;
+    Ok(LoadedPolicy {
+        policy: ck.policy()?,
+        env_kind: ck.meta.env_kind.clone(),
+        step: ck.meta.step,
+        config: ck.config,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -102,7 +102,8 @@ pub enum SquashKind {
 pub enum LrSchedule {
     /// `η` throughout (faithful).
     Constant,
-    /// `η·(1 − step/total_steps)` at each update (CleanRL's `anneal_lr`).
+    /// `η·(1 − t/total_steps)` at each update, `t` = vector steps taken before it (CleanRL's
+    /// `anneal_lr`).
     Linear,
 }
 
@@ -335,7 +336,18 @@ impl TrainConfig {
             path: origin.to_path_buf(),
             message: e.to_string(),
         })?;
-        cfg.validate()?;
+        cfg.validate().map_err(|e| match e {
+            Error::Invalid {
+                field,
+                value,
+                allowed,
+            } => Error::Invalid {
+                field: format!("{field} (in {})", origin.display()),
+                value,
+                allowed,
+            },
+            other => other,
+        })?;
         Ok(cfg)
     }
 

@@ -242,12 +242,49 @@ mod tests {
             }
         }
         let after = eval_success(&l);
-        eprintln!("point mass success {before} → {after}");
         assert!(before < 0.6 && after > 0.9, "success {before} → {after}");
         assert_eq!(
             l.step,
             30 * 64 + 1,
             "the k-th update runs at vector step k·T + 1 (RLZoo timing)"
         );
+    }
+
+    /// Every named improvement switched on at once still trains (and each code path runs):
+    /// observation normalisation, state-independent logσ, tanh squashing into [−1, 1], linear
+    /// learning-rate annealing, value clipping, advantage normalisation, exact entropy, fresh
+    /// action timing.
+    #[test]
+    fn the_improvements_together_also_learn() {
+        use crate::policy::LogStdMode;
+        use crate::trainer::config::{ActionTiming, EntropyFormula, SquashKind};
+        let mut cfg = toy_cfg();
+        cfg.policy.obs_norm = true;
+        cfg.policy.log_std = LogStdMode::StateIndependent;
+        cfg.policy.squash = SquashKind::Tanh;
+        (cfg.policy.action_low, cfg.policy.action_high) = (vec![-1.0], vec![1.0]);
+        cfg.ppo.lr_schedule = LrSchedule::Linear;
+        cfg.ppo.value_clip = Some(0.2);
+        cfg.ppo.normalize_advantages = true;
+        cfg.ppo.entropy = EntropyFormula::Exact;
+        cfg.ppo.action_timing = ActionTiming::Fresh;
+        cfg.train.total_steps = 30 * 64;
+        cfg.validate().unwrap();
+        let mut env = PointMassVec::new(&PointMassConfig::default(), 8, cfg.seed);
+        let mut l = Learner::new(&cfg, 2, 1).unwrap();
+        let mut obs = vec![0.0; 16];
+        env.reset_all(&mut obs);
+        let mut lrs = Vec::new();
+        while l.updates < 30 {
+            if let Some(st) = l.step(&mut env, &mut obs).unwrap() {
+                lrs.push(st.lr);
+            }
+        }
+        // Linear annealing: η(1 − t/total) with t = 64k vector steps taken before update k.
+        assert!((lrs[0] - cfg.ppo.lr * (1.0 - 64.0 / 1920.0)).abs() < 1e-15);
+        assert!(lrs.windows(2).all(|w| w[1] < w[0]));
+        assert!(l.obs_norm.as_ref().unwrap().count > 1000.0);
+        let after = eval_success(&l);
+        assert!(after > 0.9, "success {after}");
     }
 }

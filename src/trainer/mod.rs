@@ -1,16 +1,24 @@
 //! PPO training (spec §7): configuration, rollouts, the update, evaluation, checkpoints and
 //! metrics.
 
+pub mod bench;
 pub mod checkpoint;
 pub mod config;
+pub mod controller;
 pub mod course_env;
 pub mod env_factory;
 pub mod evaluate;
 pub mod learner;
 pub mod metrics;
 pub mod ppo;
+pub mod progress;
 pub mod rollout;
+pub mod run;
 pub mod toy_env;
 
+pub use bench::{bench_networks, bench_training, BenchOptions, BenchReport, NetBenchReport};
+pub use checkpoint::{load_policy, LoadedPolicy};
 pub use config::TrainConfig;
+pub use controller::PolicyController;
 pub use env_factory::EnvChoice;
+pub use run::{train, Silent, TrainObserver, TrainOptions, TrainSummary};

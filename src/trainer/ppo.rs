@@ -404,6 +404,8 @@ impl PpoUpdater {
         let (od, na) = (buffer.obs_dim, buffer.action_dim);
         let mut count = 0usize;
         for _epoch in 0..cfg.ppo.epochs {
+            // A fresh permutation of 0..T·N each epoch (RLZoo: `shuffle!(rng, Vector(1:n))`).
+            self.perm.iter_mut().enumerate().for_each(|(i, p)| *p = i as u32);
             self.perm.shuffle(rng);
             for mb in 0..cfg.ppo.minibatches {
                 let idx = &self.perm[mb * b..(mb + 1) * b];
@@ -607,7 +609,7 @@ mod tests {
                 sums.clip_frac
             );
             let h = 1e-6;
-            for j in 0..np {
+            for (j, &gj) in g.iter().enumerate().take(np) {
                 let mut q = net.clone();
                 q.params[j] += h;
                 let lp = loss_only(&q, &d, &hp).0;
@@ -615,9 +617,8 @@ mod tests {
                 let lm = loss_only(&q, &d, &hp).0;
                 let fd = (lp - lm) / (2.0 * h);
                 assert!(
-                    (fd - g[j]).abs() < 1e-6 * (1.0 + fd.abs()),
-                    "{log_std:?}/{entropy:?}/{value_clip:?} param {j}: fd {fd} vs analytic {}",
-                    g[j]
+                    (fd - gj).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "{log_std:?}/{entropy:?}/{value_clip:?} param {j}: fd {fd} vs analytic {gj}"
                 );
             }
         }

@@ -1,0 +1,123 @@
+//! The terminal progress display of `flyonic train`: a bar over vector steps with steps/s,
+//! transitions/s, ETA and the latest evaluation; evaluations, checkpoints and messages are
+//! printed above it. Without a terminal (CI, pipes) the bar is hidden and evaluations and
+//! messages go to stderr as plain lines.
+
+use super::evaluate::EvalMetrics;
+use super::run::{TrainObserver, TrainSummary};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::Path;
+use std::time::Instant;
+
+/// See the module docs.
+pub struct ProgressObserver {
+    bar: ProgressBar,
+    started: Instant,
+    start_step: u64,
+    num_envs: u64,
+    last_eval: String,
+}
+
+impl Default for ProgressObserver {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl ProgressObserver {
+    /// A bar on stderr (hidden if stderr is not a terminal).
+    pub fn new() -> Self {
+        ProgressObserver {
+            bar: ProgressBar::new(1),
+            started: Instant::now(),
+            start_step: 0,
+            num_envs: 1,
+            last_eval: "no evaluation yet".into(),
+        }
+    }
+
+    fn line(&self, s: &str) {
+        if self.bar.is_hidden() {
+            eprintln!("{s}");
+        } else {
+            self.bar.println(s);
+        }
+    }
+
+    fn rate(&self, step: u64) -> f64 {
+        (step.saturating_sub(self.start_step) * self.num_envs) as f64
+            / self.started.elapsed().as_secs_f64().max(1e-9)
+    }
+}
+
+/// One-line summary of an evaluation.
+pub fn eval_line(step: u64, m: &EvalMetrics) -> String {
+    format!(
+        "eval @ {step}: success {:.1}% | v {:.2} m/s | t {:.2} s (best {:.2}) | return {:.2} ({} episodes)",
+        100.0 * m.success_rate,
+        m.avg_velocity,
+        m.avg_completion_time,
+        m.best_completion_time,
+        m.mean_return,
+        m.episodes
+    )
+}
+
+impl TrainObserver for ProgressObserver {
+    fn on_start(&mut self, step: u64, total: u64, num_envs: usize) {
+        self.bar.set_length(total);
+        self.bar.set_position(step);
+        self.bar.reset_eta();
+        let style = ProgressStyle::with_template(
+            "{elapsed_precise} [{wide_bar:.cyan/blue}] {human_pos}/{human_len} steps ({per_sec}, ETA {eta}) {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ");
+        self.bar.set_style(style);
+        (self.started, self.start_step, self.num_envs) = (Instant::now(), step, num_envs as u64);
+    }
+
+    fn on_progress(&mut self, step: u64) {
+        self.bar.set_position(step);
+        self.bar.set_message(format!(
+            "{:.0} transitions/s | {}",
+            self.rate(step),
+            self.last_eval
+        ));
+    }
+
+    fn on_eval(&mut self, step: u64, m: &EvalMetrics) {
+        self.last_eval = format!(
+            "success {:.0}%, v {:.2} m/s",
+            100.0 * m.success_rate,
+            m.avg_velocity
+        );
+        self.line(&eval_line(step, m));
+    }
+
+    fn on_checkpoint(&mut self, step: u64, path: &Path) {
+        if self.bar.is_hidden() {
+            eprintln!("checkpoint @ {step}: {}", path.display());
+        }
+    }
+
+    fn on_message(&mut self, msg: &str) {
+        self.line(msg);
+    }
+
+    fn on_finish(&mut self, s: &TrainSummary) {
+        self.bar.finish_and_clear();
+        eprintln!(
+            "{} at step {} ({} updates) in {:.1} s, {:.0} transitions/s; checkpoint {}",
+            if s.stopped { "stopped" } else { "finished" },
+            s.steps,
+            s.updates,
+            s.wall.as_secs_f64(),
+            s.transitions_per_s,
+            s.checkpoint.display()
+        );
+        if let Some(m) = &s.last_eval {
+            eprintln!("last {}", eval_line(s.steps, m));
+        }
+    }
+}

@@ -1,0 +1,662 @@
+//! A whole training run: environments, learner, periodic evaluation, checkpoints, metrics, plots,
+//! resume and a clean stop.
+//!
+//! Output directory layout:
+//! ```text
+//! OUT/config.toml                      the effective config
+//! OUT/checkpoint.safetensors           latest checkpoint (written atomically)
+//! OUT/checkpoints/step_<N>.safetensors every `train.checkpoint_every` vector steps (if kept)
+//! OUT/train.csv                        one row per PPO update
+//! OUT/eval.csv                         one row per evaluation (spec §7.5)
+//! OUT/plots/{success_rate,avg_velocity,return,completion_time}.svg   the paper's Fig. 3
+//! ```
+//! Each loop iteration is one [`Learner::step`] (one vector step). After it: a `train.csv` row if
+//! an update ran; an evaluation every `eval.every` steps; a checkpoint every
+//! `train.checkpoint_every` steps. A stop request (Ctrl-C) is honoured between steps: the current
+//! step finishes and a checkpoint of exactly that state is written. `resume` restores that state
+//! (networks, ADAM, RNGs, the partial rollout, the environments if they can save their state) and
+//! drops CSV rows written after it, so an interrupted and resumed run writes the same CSV files
+//! as an uninterrupted one.
+
+use super::checkpoint::{self, write_atomic, Checkpoint};
+use super::config::{InitLoad, TrainConfig};
+use super::env_factory::EnvChoice;
+use super::evaluate::{evaluate, EvalMetrics};
+use super::learner::{stream, Learner, PhaseTimes, STREAM_EVAL};
+use super::metrics::{
+    eval_row, read_columns, train_row, CsvLog, EpisodeAccumulator, EVAL_HEADER, TRAIN_HEADER,
+};
+use super::ppo::UpdateStats;
+use crate::env::{EpisodeSummary, VecEnvironment};
+use crate::plot::line::{LineChart, Series};
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Callbacks for progress display (all optional).
+pub trait TrainObserver {
+    /// The run starts at `step` of `total` vector steps of `num_envs` transitions each.
+    fn on_start(&mut self, _step: u64, _total: u64, _num_envs: usize) {}
+    /// Called every 64 vector steps.
+    fn on_progress(&mut self, _step: u64) {}
+    /// An update ran at `step`.
+    fn on_update(&mut self, _step: u64, _stats: &UpdateStats, _episodes: &EpisodeAccumulator) {}
+    /// An evaluation finished at `step`.
+    fn on_eval(&mut self, _step: u64, _metrics: &EvalMetrics) {}
+    /// A checkpoint was written.
+    fn on_checkpoint(&mut self, _step: u64, _path: &Path) {}
+    /// Something the user should know.
+    fn on_message(&mut self, _msg: &str) {}
+    /// The run is over.
+    fn on_finish(&mut self, _summary: &TrainSummary) {}
+}
+
+/// An observer that shows nothing.
+pub struct Silent;
+impl TrainObserver for Silent {}
+
+/// Where and how to run.
+#[derive(Clone, Debug, Default)]
+pub struct TrainOptions {
+    /// Output directory.
+    pub out_dir: PathBuf,
+    /// Continue the run in `out_dir` from its checkpoint.
+    pub resume: bool,
+    /// Set to stop after the current step (with a checkpoint).
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct TrainSummary {
+    /// Vector steps done (in total, including those before a resume).
+    pub steps: u64,
+    /// Updates done.
+    pub updates: u64,
+    /// Stopped early on request.
+    pub stopped: bool,
+    /// The last evaluation.
+    pub last_eval: Option<EvalMetrics>,
+    /// The latest checkpoint.
+    pub checkpoint: PathBuf,
+    /// Wall time of this invocation.
+    pub wall: Duration,
+    /// Vector steps done in this invocation.
+    pub steps_this_run: u64,
+    /// Environment transitions per second in this invocation (evaluations and I/O included).
+    pub transitions_per_s: f64,
+    /// Time per learner phase.
+    pub times: PhaseTimes,
+}
+
+/// The loop's bookkeeping saved in checkpoints.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+struct RunState {
+    episodes: EpisodeAccumulator,
+    last_eval_step: Option<u64>,
+    last_eval: Option<[f64; 7]>,
+}
+
+fn metrics_to_array(m: &EvalMetrics) -> [f64; 7] {
+    [
+        m.episodes as f64,
+        m.success_rate,
+        m.avg_velocity,
+        m.avg_completion_time,
+        m.best_completion_time,
+        m.mean_return,
+        m.mean_length,
+    ]
+}
+
+fn metrics_from_array(a: &[f64; 7]) -> EvalMetrics {
+    EvalMetrics {
+        episodes: a[0] as usize,
+        success_rate: a[1],
+        avg_velocity: a[2],
+        avg_completion_time: a[3],
+        best_completion_time: a[4],
+        mean_return: a[5],
+        mean_length: a[6],
+    }
+}
+
+/// Write the four training-curve plots from `eval.csv` into `out/plots/`.
+pub fn render_plots(out: &Path) -> Result<()> {
+    let csv = out.join("eval.csv");
+    let c = read_columns(
+        &csv,
+        &[
+            "step",
+            "success_rate",
+            "avg_velocity",
+            "avg_completion_time",
+            "best_completion_time",
+            "mean_return",
+        ],
+    )?;
+    let series = |name: &str, col: usize| Series {
+        name: name.into(),
+        points: c[0].iter().zip(&c[col]).map(|(&x, &y)| (x, y)).collect(),
+    };
+    let chart = |title: &str, y: &str, s: Vec<Series>, r: Option<(f64, f64)>| LineChart {
+        title: title.into(),
+        x_label: "vector steps".into(),
+        y_label: y.into(),
+        series: s,
+        y_range: r,
+    };
+    let dir = out.join("plots");
+    for (file, ch) in [
+        (
+            "success_rate.svg",
+            chart(
+                "Success rate",
+                "success rate",
+                vec![series("success rate", 1)],
+                Some((-0.02, 1.02)),
+            ),
+        ),
+        (
+            "avg_velocity.svg",
+            chart(
+                "Average velocity of successful flights",
+                "m/s",
+                vec![series("avg velocity", 2)],
+                None,
+            ),
+        ),
+        (
+            "return.svg",
+            chart(
+                "Mean episode return",
+                "return",
+                vec![series("mean return", 5)],
+                None,
+            ),
+        ),
+        (
+            "completion_time.svg",
+            chart(
+                "Completion time of successful flights",
+                "s",
+                vec![series("average", 3), series("best", 4)],
+                None,
+            ),
+        ),
+    ] {
+        write_atomic(&dir.join(file), ch.to_svg().as_bytes())?;
+    }
+    Ok(())
+}
+
+struct Run<'a> {
+    cfg: TrainConfig,
+    choice: EnvChoice,
+    out: PathBuf,
+    learner: Learner,
+    env: Box<dyn VecEnvironment + Send>,
+    obs: Vec<f64>,
+    state: RunState,
+    train_csv: CsvLog,
+    eval_csv: CsvLog,
+    finished: Vec<EpisodeSummary>,
+    observer: &'a mut dyn TrainObserver,
+}
+
+impl Run<'_> {
+    fn checkpoint_path(&self) -> PathBuf {
+        self.out.join("checkpoint.safetensors")
+    }
+
+    fn evaluate(&mut self) -> Result<EvalMetrics> {
+        let cfg = &self.cfg;
+        let mut env = self
+            .choice
+            .make_vec_env(cfg.ppo.num_envs, cfg.eval.seed, cfg.threads)?;
+        let mut policy = self.learner.policy();
+        let mut rng = stream(cfg.eval.seed, STREAM_EVAL);
+        let m = evaluate(
+            &mut policy,
+            env.as_mut(),
+            cfg.eval.episodes,
+            cfg.eval.deterministic,
+            &mut rng,
+        )?;
+        let step = self.learner.step;
+        self.eval_csv
+            .row(&eval_row(step, step * cfg.ppo.num_envs as u64, &m))?;
+        self.eval_csv.flush()?;
+        self.state.last_eval_step = Some(step);
+        self.state.last_eval = Some(metrics_to_array(&m));
+        render_plots(&self.out)?;
+        self.observer.on_eval(step, &m);
+        Ok(m)
+    }
+
+    fn save(&mut self) -> Result<()> {
+        self.train_csv.flush()?;
+        self.eval_csv.flush()?;
+        let path = self.checkpoint_path();
+        let run = serde_json::to_value(&self.state).map_err(|e| Error::Other(e.to_string()))?;
+        checkpoint::save(
+            &path,
+            &self.learner,
+            self.choice.kind_name(),
+            &self.obs,
+            self.env.save_state(),
+            run,
+        )?;
+        let step = self.learner.step;
+        if self.cfg.train.keep_checkpoints && step % self.cfg.train.checkpoint_every == 0 {
+            let snap = self
+                .out
+                .join("checkpoints")
+                .join(format!("step_{step}.safetensors"));
+            let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+            write_atomic(&snap, &bytes)?;
+        }
+        self.observer.on_checkpoint(step, &path);
+        Ok(())
+    }
+}
+
+fn init_from(
+    cfg: &TrainConfig,
+    learner: &mut Learner,
+    kind: &str,
+    observer: &mut dyn TrainObserver,
+) -> Result<()> {
+    let Some(path) = &cfg.train.init_from else {
+        return Ok(());
+    };
+    let ck = Checkpoint::read(path)?;
+    ck.check_dims(kind, learner.net.obs_dim(), learner.net.action_dim())?;
+    ck.load_weights(&mut learner.net)?;
+    if cfg.train.init_load == InitLoad::WeightsAndOptimizer {
+        ck.load_adam(&learner.net, &mut learner.adam)?;
+        learner.adam.lr = cfg.ppo.lr;
+    }
+    match (ck.obs_norm()?, cfg.policy.obs_norm) {
+        (Some(s), true) => learner.obs_norm = Some(s),
+        (Some(_), false) => {
+            return Err(Error::invalid(
+                "train.init_from",
+                path.display(),
+                "was trained with policy.obs_norm = true; set it here too",
+            ))
+        }
+        (None, true) => observer.on_message("init_from has no observation statistics; starting them fresh"),
+        (None, false) => {}
+    }
+    if ck.meta.env_kind != kind {
+        observer.on_message(&format!(
+            "warm start from a `{}` policy on `{kind}`",
+            ck.meta.env_kind
+        ));
+    }
+    observer.on_message(&format!(
+        "initialised from {} (step {}, {})",
+        path.display(),
+        ck.meta.step,
+        match cfg.train.init_load {
+            InitLoad::WeightsAndOptimizer => "weights and ADAM state",
+            InitLoad::Weights => "weights only",
+        }
+    ));
+    Ok(())
+}
+
+/// Run (or resume) training as configured (see the module docs).
+pub fn train(
+    cfg: &TrainConfig,
+    opts: &TrainOptions,
+    observer: &mut dyn TrainObserver,
+) -> Result<TrainSummary> {
+    cfg.validate()?;
+    let t_start = Instant::now();
+    let choice = EnvChoice::parse(&cfg.env)?;
+    let out = opts.out_dir.clone();
+    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
+    let ckpt_path = out.join("checkpoint.safetensors");
+    let n = cfg.ppo.num_envs;
+    let mut env = choice.make_vec_env(n, cfg.seed, cfg.threads)?;
+    let (od, na) = (env.obs_dim(), env.action_dim());
+    let mut learner = Learner::new(cfg, od, na)?;
+    let mut obs = vec![0.0; n * od];
+    let (state, train_csv, eval_csv);
+    if opts.resume {
+        if !ckpt_path.exists() {
+            return Err(Error::Other(format!(
+                "{}: nothing to resume (no checkpoint.safetensors)",
+                out.display()
+            )));
+        }
+        let ck = Checkpoint::read(&ckpt_path)?;
+        let diffs = ck.config.resume_differences(cfg);
+        if !diffs.is_empty() {
+            return Err(Error::Other(format!(
+                "{}: the config differs from the checkpoint's in {}; resume with the original config \
+                 (only train.total_steps, train.checkpoint_every, train.keep_checkpoints, eval.every and \
+                 threads may change)",
+                ckpt_path.display(),
+                diffs.join(", ")
+            )));
+        }
+        if ck.meta.env_kind != choice.kind_name() {
+            return Err(Error::Other(format!(
+                "checkpoint is for env `{}`",
+                ck.meta.env_kind
+            )));
+        }
+        ck.check_dims(choice.kind_name(), od, na)?;
+        obs = ck.restore(&mut learner)?;
+        let restored = match &ck.meta.env_state {
+            Some(s) => env.load_state(s),
+            None => Err(Error::Other("the checkpoint holds no environment state".into())),
+        };
+        if let Err(e) = restored {
+            // Fresh episodes from new streams; the partial rollout belongs to the old ones.
+            let seed = cfg.seed ^ learner.step.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+            env = choice.make_vec_env(n, seed, cfg.threads)?;
+            env.reset_all(&mut obs);
+            observer.on_message(&format!(
+                "{e}; resuming with fresh episodes (the {} steps of the rollout in progress are discarded)",
+                learner.buffer.len
+            ));
+            learner.buffer.clear();
+        }
+        state = serde_json::from_value::<RunState>(ck.meta.run.clone()).unwrap_or_default();
+        train_csv = CsvLog::resume(&out.join("train.csv"), TRAIN_HEADER, learner.step)?;
+        eval_csv = CsvLog::resume(&out.join("eval.csv"), EVAL_HEADER, learner.step)?;
+        observer.on_message(&format!("resumed {} at step {}", out.display(), learner.step));
+    } else {
+        if ckpt_path.exists() {
+            return Err(Error::Other(format!(
+                "{} already holds a run (checkpoint.safetensors); pass --resume to continue it or choose another --out",
+                out.display()
+            )));
+        }
+        init_from(cfg, &mut learner, choice.kind_name(), observer)?;
+        env.reset_all(&mut obs);
+        state = RunState::default();
+        train_csv = CsvLog::create(&out.join("train.csv"), TRAIN_HEADER)?;
+        eval_csv = CsvLog::create(&out.join("eval.csv"), EVAL_HEADER)?;
+    }
+    write_atomic(&out.join("config.toml"), cfg.to_toml_string()?.as_bytes())?;
+
+    let start_step = learner.step;
+    let mut run = Run {
+        cfg: cfg.clone(),
+        choice,
+        out,
+        learner,
+        env,
+        obs,
+        state,
+        train_csv,
+        eval_csv,
+        finished: Vec::with_capacity(4 * n),
+        observer,
+    };
+    run.observer.on_start(start_step, cfg.train.total_steps, n);
+    let stop = opts.stop.clone();
+    let mut stopped = false;
+    let mut last_saved = None;
+    while run.learner.step < cfg.train.total_steps {
+        if stop.as_ref().is_some_and(|s| s.load(Ordering::SeqCst)) {
+            stopped = true;
+            break;
+        }
+        let stats = run.learner.step(run.env.as_mut(), &mut run.obs)?;
+        run.finished.clear();
+        run.env.drain_finished(&mut run.finished);
+        for e in &run.finished {
+            run.state.episodes.add(e);
+        }
+        let step = run.learner.step;
+        if let Some(st) = stats {
+            let row = train_row(
+                step,
+                step * n as u64,
+                run.learner.updates,
+                &run.state.episodes,
+                &st,
+            );
+            run.train_csv.row(&row)?;
+            run.observer.on_update(step, &st, &run.state.episodes);
+            run.state.episodes = EpisodeAccumulator::default();
+        }
+        if cfg.eval.every > 0 && step % cfg.eval.every == 0 {
+            run.evaluate()?;
+        }
+        if step % cfg.train.checkpoint_every == 0 {
+            run.save()?;
+            last_saved = Some(step);
+        }
+        if step % 64 == 0 {
+            run.observer.on_progress(step);
+        }
+    }
+    let step = run.learner.step;
+    if !stopped && run.state.last_eval_step != Some(step) {
+        run.evaluate()?;
+    }
+    if last_saved != Some(step) {
+        run.save()?;
+    }
+    let wall = t_start.elapsed();
+    let steps_this_run = step - start_step;
+    let summary = TrainSummary {
+        steps: step,
+        updates: run.learner.updates,
+        stopped,
+        last_eval: run.state.last_eval.as_ref().map(metrics_from_array),
+        checkpoint: run.checkpoint_path(),
+        wall,
+        steps_this_run,
+        transitions_per_s: (steps_this_run * n as u64) as f64 / wall.as_secs_f64().max(1e-9),
+        times: run.learner.times,
+    };
+    run.observer.on_finish(&summary);
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn toy(total: u64) -> TrainConfig {
+        let mut c = TrainConfig::from_toml_str(
+            include_str!("../../configs/point_mass.toml"),
+            Path::new("point_mass.toml"),
+        )
+        .unwrap();
+        c.train.total_steps = total;
+        c
+    }
+
+    fn dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("flyonic-run-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    fn read(d: &Path, f: &str) -> String {
+        std::fs::read_to_string(d.join(f)).unwrap()
+    }
+
+    /// Same config and seed ⇒ byte-identical metrics, for 1 and 2 threads; an interrupted and
+    /// resumed run writes the same files as an uninterrupted one.
+    #[test]
+    fn runs_are_deterministic_and_resume_exactly() {
+        let cfg = toy(640);
+        let a = dir("a");
+        let sa = train(
+            &cfg,
+            &TrainOptions {
+                out_dir: a.clone(),
+                ..Default::default()
+            },
+            &mut Silent,
+        )
+        .unwrap();
+        assert_eq!(
+            (sa.steps, sa.updates),
+            (640, 9),
+            "updates at steps 65, 129, …, 577"
+        );
+        let mut one = cfg.clone();
+        one.threads = 1;
+        let b = dir("b");
+        train(
+            &one,
+            &TrainOptions {
+                out_dir: b.clone(),
+                ..Default::default()
+            },
+            &mut Silent,
+        )
+        .unwrap();
+        for f in ["train.csv", "eval.csv"] {
+            assert_eq!(read(&a, f), read(&b, f), "{f} differs between 2 and 1 threads");
+        }
+        assert_eq!(read(&a, "train.csv").lines().count(), 10);
+        // eval.every = 1600 > 640: only the final evaluation (header + 1 row).
+        assert_eq!(read(&a, "eval.csv").lines().count(), 2);
+
+        // Stop after 300 steps (mid-rollout), then resume to 640.
+        let c = dir("c");
+        let mut part = cfg.clone();
+        part.train.total_steps = 300;
+        let s1 = train(
+            &part,
+            &TrainOptions {
+                out_dir: c.clone(),
+                ..Default::default()
+            },
+            &mut Silent,
+        )
+        .unwrap();
+        assert_eq!(s1.steps, 300);
+        // total_steps may change on resume; nothing else.
+        let s2 = train(
+            &cfg,
+            &TrainOptions {
+                out_dir: c.clone(),
+                resume: true,
+                ..Default::default()
+            },
+            &mut Silent,
+        )
+        .unwrap();
+        assert_eq!(s2.steps, 640);
+        assert_eq!(read(&a, "train.csv"), read(&c, "train.csv"));
+        // The uninterrupted run evaluated only at the end; the interrupted one also at 300.
+        let ea: Vec<String> = read(&a, "eval.csv").lines().map(String::from).collect();
+        let ec: Vec<String> = read(&c, "eval.csv").lines().map(String::from).collect();
+        assert_eq!(ea.last(), ec.last());
+        assert!(
+            a.join("plots/success_rate.svg").exists() && !a.join("checkpoints/step_640.safetensors").exists()
+        );
+        let wa = Checkpoint::read(&a.join("checkpoint.safetensors")).unwrap();
+        let wc = Checkpoint::read(&c.join("checkpoint.safetensors")).unwrap();
+        assert_eq!(wa.policy().unwrap().net.params, wc.policy().unwrap().net.params);
+    }
+
+    #[test]
+    fn stop_flag_leaves_a_resumable_checkpoint_and_bad_resumes_are_refused() {
+        let cfg = toy(640);
+        let d = dir("stop");
+        let stop = Arc::new(AtomicBool::new(true));
+        let s = train(
+            &cfg,
+            &TrainOptions {
+                out_dir: d.clone(),
+                stop: Some(stop),
+                ..Default::default()
+            },
+            &mut Silent,
+        )
+        .unwrap();
+        assert!(s.stopped && s.steps == 0 && d.join("checkpoint.safetensors").exists());
+        // A fresh run into the same directory is refused.
+        let e = train(
+            &cfg,
+            &TrainOptions {
+                out_dir: d.clone(),
+                ..Default::default()
+            },
+            &mut Silent,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("--resume"), "{e}");
+        // Resuming with another learning rate is refused, naming the field.
+        let mut other = cfg.clone();
+        other.ppo.lr = 1e-2;
+        let e = train(
+            &other,
+            &TrainOptions {
+                out_dir: d.clone(),
+                resume: true,
+                ..Default::default()
+            },
+            &mut Silent,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("ppo.lr"), "{e}");
+        // Warm start from a checkpoint of other network sizes is refused, naming the tensor.
+        let mut warm = cfg.clone();
+        warm.policy.hidden = vec![8];
+        warm.train.init_from = Some(d.join("checkpoint.safetensors"));
+        let e = train(
+            &warm,
+            &TrainOptions {
+                out_dir: dir("warm"),
+                ..Default::default()
+            },
+            &mut Silent,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("actor.trunk.0.weight"), "{e}");
+    }
+
+    /// Curriculum warm start: weights and ADAM moments come from the checkpoint, the step count
+    /// restarts at 0 (spec §10 item 15).
+    #[test]
+    fn init_from_copies_weights_and_adam_and_restarts_the_step_count() {
+        let cfg = toy(200);
+        let d = dir("slow");
+        train(
+            &cfg,
+            &TrainOptions {
+                out_dir: d.clone(),
+                ..Default::default()
+            },
+            &mut Silent,
+        )
+        .unwrap();
+        let ck = Checkpoint::read(&d.join("checkpoint.safetensors")).unwrap();
+        let mut fast = cfg.clone();
+        fast.train.init_from = Some(d.join("checkpoint.safetensors"));
+        let mut l = Learner::new(&fast, 2, 1).unwrap();
+        init_from(&fast, &mut l, "point_mass", &mut Silent).unwrap();
+        let mut expect = Learner::new(&cfg, 2, 1).unwrap();
+        ck.restore(&mut expect).unwrap();
+        assert_eq!(l.net.params, expect.net.params);
+        assert_eq!(
+            (l.adam.m.clone(), l.adam.v.clone(), l.adam.steps),
+            (expect.adam.m, expect.adam.v, 3 * 4 * 4)
+        );
+        assert_eq!((l.step, l.updates, l.buffer.len), (0, 0, 0));
+        fast.train.init_load = InitLoad::Weights;
+        let mut w = Learner::new(&fast, 2, 1).unwrap();
+        init_from(&fast, &mut w, "point_mass", &mut Silent).unwrap();
+        assert_eq!((w.adam.steps, w.net.params == expect.net.params), (0, true));
+    }
+}

@@ -1,0 +1,99 @@
+//! Stepping an environment — single or vectorised, resets and auto-resets included — does not
+//! touch the heap once the first episode has run: a counting global allocator proves it.
+//! (One test in this binary, so no other test allocates concurrently.)
+
+use flyonic::env::config::EnvConfig;
+use flyonic::env::{env_rng, EpisodeSummary, Quadrotor, Quadrotor3d, VecEnv, VecEnvironment, Vtol2d};
+use flyonic::env::{Environment, PlanarTailsitter};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocs() -> usize {
+    ALLOCS.load(Ordering::SeqCst)
+}
+
+#[test]
+fn env_steps_and_resets_do_not_allocate() {
+    // Single Quadrotor3d: slightly uneven thrust so episodes end (tumble, off path or time).
+    let mut q = Quadrotor3d::new(&EnvConfig::quadrotor3d()).unwrap();
+    let mut rng = env_rng(1, 0);
+    q.reset(&mut rng).unwrap();
+    let run = |env: &mut Quadrotor3d, rng: &mut rand_chacha::ChaCha8Rng, steps: usize| {
+        let mut episodes = 0;
+        for i in 0..steps {
+            let d = (i % 5) as f64 * 0.01;
+            let s = env.step(&[1.70 + d, 1.70 - d, 1.71, 1.69]).unwrap();
+            if s.done() {
+                episodes += 1;
+                env.reset(rng).unwrap();
+            }
+        }
+        episodes
+    };
+    run(&mut q, &mut rng, 2000); // warm-up: the first episodes size every buffer
+    let before = allocs();
+    let episodes = run(&mut q, &mut rng, 20_000);
+    assert_eq!(allocs() - before, 0, "single Quadrotor3d, {episodes} episodes");
+    assert!(episodes > 5);
+
+    // Single Vtol2d.
+    let mut v = Vtol2d::new(&EnvConfig::vtol2d()).unwrap();
+    v.reset(&mut rng).unwrap();
+    for pass in 0..2 {
+        let before = allocs();
+        for i in 0..5000 {
+            let s = v.step(&[0.74 + 0.01 * (i % 3) as f64, 0.73]).unwrap();
+            if s.done() {
+                v.reset(&mut rng).unwrap();
+            }
+        }
+        if pass == 1 {
+            assert_eq!(allocs() - before, 0, "single Vtol2d");
+        }
+    }
+
+    // Vectorised, 1 and 2 threads, with auto-reset and draining the summaries into a reserved Vec.
+    for threads in [1, 2] {
+        let n = 4;
+        let mut venv = VecEnv::<Quadrotor>::new(&EnvConfig::quadrotor3d(), n, 3, threads).unwrap();
+        let mut obs = vec![0.0; n * 21];
+        let (mut r, mut d, mut t) = (vec![0.0; n], vec![false; n], vec![false; n]);
+        let mut finished: Vec<EpisodeSummary> = Vec::with_capacity(64);
+        let mut actions = vec![0.0; n * 4];
+        venv.reset_all(&mut obs);
+        let mut total = 0;
+        for pass in 0..2 {
+            let before = allocs();
+            for i in 0..3000 {
+                for (k, a) in actions.iter_mut().enumerate() {
+                    *a = 1.69 + 0.02 * ((i + k) % 7) as f64 - 0.06;
+                }
+                venv.step(&actions, &mut obs, &mut r, &mut d, &mut t);
+                venv.drain_finished(&mut finished);
+                total += finished.len();
+                finished.clear();
+            }
+            if pass == 1 {
+                assert_eq!(allocs() - before, 0, "VecEnv with {threads} thread(s)");
+            }
+        }
+        assert!(total > 4, "{total} episodes");
+    }
+    let _ = std::marker::PhantomData::<PlanarTailsitter>;
+}

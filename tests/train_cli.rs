@@ -1,0 +1,136 @@
+//! `flyonic train` and `flyonic eval` end to end on the toy point-mass config.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn flyonic(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_flyonic"))
+        .args(args)
+        .output()
+        .expect("run flyonic")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("flyonic-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn config() -> &'static str {
+    concat!(env!("CARGO_MANIFEST_DIR"), "/configs/point_mass.toml")
+}
+
+#[test]
+fn train_then_eval_with_json_and_trajectories() {
+    let d = tmp("train");
+    let out = d.join("run");
+    let o = flyonic(&[
+        "train",
+        config(),
+        "--out",
+        out.to_str().unwrap(),
+        "--steps",
+        "1600",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "config.toml",
+        "checkpoint.safetensors",
+        "train.csv",
+        "eval.csv",
+        "plots/success_rate.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let ckpt = out.join("checkpoint.safetensors");
+    let o = flyonic(&[
+        "eval",
+        ckpt.to_str().unwrap(),
+        "--json",
+        "--episodes",
+        "16",
+        "--deterministic",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for k in [
+        "episodes",
+        "success_rate",
+        "avg_velocity",
+        "avg_completion_time",
+        "best_completion_time",
+        "mean_return",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k} in {v}");
+    }
+    assert_eq!(v["episodes"], 16);
+    // Two courses: targets at distance 0.5 and 0.7 from the start, one episode each.
+    let courses = d.join("courses.json");
+    std::fs::write(
+        &courses,
+        "[[[0,0,0],[0.5,0,0],[1,0,0]], [[0,0,0],[-0.7,0,0],[-1,0,0]]]",
+    )
+    .unwrap();
+    let o = flyonic(&[
+        "eval",
+        ckpt.to_str().unwrap(),
+        "--json",
+        "--trajectories",
+        courses.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["episodes"], 2);
+    // A policy for another env is refused, naming both.
+    let e = flyonic(&["eval", ckpt.to_str().unwrap(), "--env", "quadrotor3d"]);
+    let e = String::from_utf8_lossy(&e.stderr);
+    assert!(e.contains("point_mass") && e.contains("quadrotor3d"), "{e}");
+    // A second fresh run into the same directory is refused; --resume to a larger step count works.
+    let o = flyonic(&["train", config(), "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--resume"));
+    let o = flyonic(&[
+        "train",
+        config(),
+        "--out",
+        out.to_str().unwrap(),
+        "--steps",
+        "1700",
+        "--resume",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn bad_inputs_are_clear_errors() {
+    let d = tmp("bad");
+    let write = |name: &str, text: &str| -> PathBuf {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let err = |args: &[&str]| {
+        let o = flyonic(args);
+        assert!(!o.status.success());
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let p = write("unknown.toml", "[env]\nenv = \"point_mass\"\n[ppo]\ngama = 0.9\n");
+    assert!(err(&["train", p.to_str().unwrap()]).contains("unknown field `gama`"));
+    let p = write(
+        "type.toml",
+        "[env]\nenv = \"point_mass\"\n[ppo]\nepochs = \"four\"\n",
+    );
+    assert!(err(&["train", p.to_str().unwrap()]).contains("epochs"));
+    let p = write(
+        "range.toml",
+        "[env]\nenv = \"point_mass\"\n[ppo]\nclip_range = -0.2\n",
+    );
+    let e = err(&["train", p.to_str().unwrap()]);
+    assert!(e.contains("ppo.clip_range") && e.contains("-0.2"), "{e}");
+    let p = write("garbage.safetensors", "not a checkpoint");
+    assert!(err(&["eval", p.to_str().unwrap()]).contains("corrupt or truncated"));
+    let missing = Path::new("/nonexistent/policy.safetensors");
+    assert!(err(&["eval", missing.to_str().unwrap()]).contains("/nonexistent/policy.safetensors"));
+}
