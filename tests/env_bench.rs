@@ -41,10 +41,16 @@ fn env_single_only() {
 #[ignore = "benchmark; run by hand with --release --ignored --nocapture"]
 fn env_vec_only() {
     let cfg = flyonic::env::EnvConfig::quadrotor3d();
-    let threads: usize = std::env::var("FLYONIC_BENCH_THREADS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
-    let t = flyonic::env::bench::quadrotor3d_vec(&cfg, 8, threads, 2_000_000).unwrap();
-    println!("vec env 8 x {threads} threads {:>12.0} steps/s", t.per_second());
+    let threads: usize = std::env::var("FLYONIC_BENCH_THREADS").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
+    for n in [1, 8, 64] {
+        if n < threads {
+            continue;
+        }
+        let mut best = 0.0f64;
+        for _ in 0..3 {
+            let t = flyonic::env::bench::quadrotor3d_vec(&cfg, n, threads, 8_000_000 / n as u64).unwrap();
+            best = best.max(t.per_second());
+        }
+        println!("vec env {n} envs x {threads} threads {best:>12.0} steps/s ({:.1} ns)", 1e9 / best);
+    }
 }

@@ -18,10 +18,12 @@ fn hover_actions(cfg: &EnvConfig) -> Result<f64> {
     Ok(Quadrotor::from_config(cfg)?.hover_action(super::controller::gravity_magnitude(cfg)))
 }
 
-#[inline]
-fn action(base: f64, i: u64, k: usize) -> [f64; 4] {
-    let d = ((i + k as u64) % 7) as f64 * 0.002;
-    [base + d, base - d, base + 0.5 * d, base - 0.5 * d]
+/// Seven action patterns around hover, `d = j·0.002`, cycled through step by step.
+fn patterns(base: f64) -> [[f64; 4]; 7] {
+    std::array::from_fn(|j| {
+        let d = j as f64 * 0.002;
+        [base + d, base - d, base + 0.5 * d, base - 0.5 * d]
+    })
 }
 
 /// `steps` steps of one Quadrotor3d on the calling thread through the single-env path with its
@@ -31,13 +33,14 @@ pub fn quadrotor3d_single(cfg: &EnvConfig, steps: u64) -> Result<Throughput> {
     use super::api::Environment;
     let mut env = Quadrotor3d::new(cfg)?;
     let mut rng = env_rng(0, 0);
-    let base = hover_actions(cfg)?;
+    let pat = patterns(hover_actions(cfg)?);
     env.reset(&mut rng)?;
     let t0 = Instant::now();
     let mut acc = 0.0;
-    for i in 0..steps {
-        let a = action(base, i, 0);
-        let s = env.step(black_box(&a))?;
+    let mut j = 0;
+    for _ in 0..steps {
+        j = if j == 6 { 0 } else { j + 1 };
+        let s = env.step(black_box(&pat[j]))?;
         acc += s.reward;
         if s.done() {
             env.reset(&mut rng)?;
@@ -59,7 +62,7 @@ pub fn quadrotor3d_vec(
     steps_per_env: u64,
 ) -> Result<Throughput> {
     let mut venv = VecEnv::<Quadrotor>::new(cfg, n_envs, 0, threads)?;
-    let base = hover_actions(cfg)?;
+    let pat = patterns(hover_actions(cfg)?);
     let mut obs = vec![0.0; n_envs * Quadrotor::OBS_DIM];
     let mut actions = vec![0.0; n_envs * Quadrotor::ACTION_DIM];
     let mut rewards = vec![0.0; n_envs];
@@ -68,9 +71,11 @@ pub fn quadrotor3d_vec(
     let mut finished: Vec<EpisodeSummary> = Vec::new();
     venv.reset_all(&mut obs);
     let t0 = Instant::now();
+    let mut j = 0;
     for i in 0..steps_per_env {
-        for k in 0..n_envs {
-            actions[k * 4..k * 4 + 4].copy_from_slice(&action(base, i, k));
+        for a in actions.chunks_exact_mut(4) {
+            j = if j == 6 { 0 } else { j + 1 };
+            a.copy_from_slice(&pat[j]);
         }
         venv.step(&actions, &mut obs, &mut rewards, &mut dones, &mut truncated);
         if i % 1024 == 1023 {

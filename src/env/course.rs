@@ -34,7 +34,16 @@ impl Segment {
     /// `progress_along_line(w_k, w_{k+1}, x)`: `w_k + clamp(((x − w_k)·d_k)/‖d_k‖², 0, 1)·d_k`.
     #[inline]
     fn closest(&self, x: &Vec3) -> Vec3 {
-        let t = ((x - self.start).dot(&self.dir) / self.len2).clamp(0.0, 1.0);
+        // The same t as clamp(dot/‖d‖², 0, 1) (up to the sign of a zero), dividing only when
+        // the projection falls inside the segment.
+        let dot = (x - self.start).dot(&self.dir);
+        let t = if dot <= 0.0 {
+            0.0
+        } else if dot >= self.len2 {
+            1.0
+        } else {
+            dot / self.len2
+        };
         self.start + self.dir * t
     }
 }
@@ -149,7 +158,13 @@ impl Course {
     /// `‖x − w_reached‖` (read by the waypoint bonus) is returned.
     #[inline]
     pub fn check_arrival(&mut self, x: &Vec3, r_tol: f64) -> Option<f64> {
-        let d = (x - self.points[self.next]).norm();
+        let e = x - self.points[self.next];
+        // Far away (the usual case) is decided on ‖e‖² with a margin far above round-off; the
+        // square root and the exact test `‖e‖ < r_tol` only run near the sphere.
+        if e.norm_squared() >= r_tol * r_tol * (1.0 + 1e-9) {
+            return None;
+        }
+        let d = e.norm();
         if d < r_tol {
             self.reached[self.next] = true;
             self.reached_count += 1;

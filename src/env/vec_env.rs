@@ -34,47 +34,49 @@ struct Slot<V: Vehicle> {
     rng: ChaCha8Rng,
 }
 
-/// A contiguous range of envs with its own input/output buffers.
-struct Chunk<V: Vehicle> {
+/// The envs of one thread.
+struct Envs<V: Vehicle> {
     slots: Vec<Slot<V>>,
-    actions: Vec<f64>,
-    obs: Vec<f64>,
-    rewards: Vec<f64>,
-    dones: Vec<bool>,
-    truncated: Vec<bool>,
-    finished: Vec<EpisodeSummary>,
 }
 
-impl<V: Vehicle> Chunk<V> {
-    fn reset(&mut self) {
-        let od = V::OBS_DIM;
-        for (i, slot) in self.slots.iter_mut().enumerate() {
-            let obs = reset_slot(slot);
-            self.obs[i * od..(i + 1) * od].copy_from_slice(obs);
+/// Output buffers of a step, for the envs of one chunk.
+struct Out<'a> {
+    obs: &'a mut [f64],
+    rewards: &'a mut [f64],
+    dones: &'a mut [bool],
+    truncated: &'a mut [bool],
+    finished: &'a mut Vec<EpisodeSummary>,
+}
+
+impl<V: Vehicle> Envs<V> {
+    fn reset(&mut self, obs: &mut [f64]) {
+        for (slot, o) in self.slots.iter_mut().zip(obs.chunks_exact_mut(V::OBS_DIM)) {
+            o.copy_from_slice(reset_slot(slot));
         }
     }
 
-    fn step(&mut self) {
+    #[inline]
+    fn step(&mut self, actions: &[f64], out: Out<'_>) {
         let (od, ad) = (V::OBS_DIM, V::ACTION_DIM);
         for (i, slot) in self.slots.iter_mut().enumerate() {
-            let out = slot.env.step_lenient(&self.actions[i * ad..(i + 1) * ad]);
-            self.rewards[i] = out.reward;
-            self.dones[i] = out.done();
-            self.truncated[i] = out.truncated;
-            if out.done() {
+            let r = slot.env.step_lenient(&actions[i * ad..(i + 1) * ad]);
+            out.rewards[i] = r.reward;
+            out.dones[i] = r.done();
+            out.truncated[i] = r.truncated;
+            if r.done() {
                 let info = slot.env.current_info();
-                self.finished.push(EpisodeSummary {
+                out.finished.push(EpisodeSummary {
                     episode_return: info.episode_return,
                     length: info.steps,
                     success: info.completion_time.is_some(),
                     t_end: info.t,
                     path_length: info.path_length,
-                    truncated: out.truncated,
-                    end_reason: out.end,
+                    truncated: r.truncated,
+                    end_reason: r.end,
                 });
                 reset_slot(slot);
             }
-            self.obs[i * od..(i + 1) * od].copy_from_slice(slot.env.obs());
+            out.obs[i * od..(i + 1) * od].copy_from_slice(slot.env.obs());
         }
     }
 }
@@ -87,21 +89,52 @@ fn reset_slot<V: Vehicle>(slot: &mut Slot<V>) -> &[f64] {
         .expect("reset of a validated environment config cannot fail")
 }
 
+/// The envs of a worker thread with their own input/output buffers.
+struct Chunk<V: Vehicle> {
+    envs: Envs<V>,
+    actions: Vec<f64>,
+    obs: Vec<f64>,
+    rewards: Vec<f64>,
+    dones: Vec<bool>,
+    truncated: Vec<bool>,
+    finished: Vec<EpisodeSummary>,
+}
+
+impl<V: Vehicle> Chunk<V> {
+    fn run(&mut self, cmd: u64) {
+        if cmd == CMD_RESET {
+            self.envs.reset(&mut self.obs);
+        } else {
+            let out = Out {
+                obs: &mut self.obs,
+                rewards: &mut self.rewards,
+                dones: &mut self.dones,
+                truncated: &mut self.truncated,
+                finished: &mut self.finished,
+            };
+            self.envs.step(&self.actions, out);
+        }
+    }
+}
+
 /// What the workers are asked to do.
 const CMD_STEP: u64 = 0;
 const CMD_RESET: u64 = 1;
 
 struct Shared {
-    /// Incremented once per command; bit 0 of `command` says which.
+    /// Incremented once per command.
     epoch: AtomicU64,
     command: AtomicU64,
     finished_workers: AtomicUsize,
     stop: AtomicBool,
 }
 
-struct Pool {
-    shared: Arc<Shared>,
-    workers: Vec<JoinHandle<()>>,
+/// A worker: its thread and the chunk it steps.
+struct Worker<V: Vehicle> {
+    chunk: Arc<Mutex<Chunk<V>>>,
+    /// Index of its first env.
+    start: usize,
+    handle: JoinHandle<()>,
 }
 
 /// Busy-wait iterations before a worker parks.
@@ -127,14 +160,7 @@ fn worker_loop<V: Vehicle>(shared: Arc<Shared>, chunk: Arc<Mutex<Chunk<V>>>) {
         }
         seen = shared.epoch.load(Ordering::Acquire);
         let cmd = shared.command.load(Ordering::Acquire);
-        {
-            let mut c = lock(&chunk);
-            if cmd == CMD_RESET {
-                c.reset();
-            } else {
-                c.step();
-            }
-        }
+        lock(&chunk).run(cmd);
         shared.finished_workers.fetch_add(1, Ordering::AcqRel);
     }
 }
@@ -148,9 +174,10 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 /// The vectorised environment.
 pub struct VecEnv<V: Vehicle> {
     n: usize,
-    chunks: Vec<Arc<Mutex<Chunk<V>>>>,
-    starts: Vec<usize>,
-    pool: Option<Pool>,
+    /// Envs 0..local_len, stepped by the calling thread directly on the caller's buffers.
+    local: Envs<V>,
+    workers: Vec<Worker<V>>,
+    shared: Arc<Shared>,
     finished: Vec<EpisodeSummary>,
 }
 
@@ -181,88 +208,70 @@ impl<V: Vehicle> VecEnv<V> {
             slot.rng = env_rng(seed, i);
             slots.push(slot);
         }
-        let mut chunks = Vec::with_capacity(threads);
-        let mut starts = Vec::with_capacity(threads);
+        let shared = Arc::new(Shared {
+            epoch: AtomicU64::new(0),
+            command: AtomicU64::new(CMD_STEP),
+            finished_workers: AtomicUsize::new(0),
+            stop: AtomicBool::new(false),
+        });
+        let len = |t: usize| n_envs / threads + usize::from(t < n_envs % threads);
         let mut rest = slots.into_iter();
-        let mut start = 0;
-        for t in 0..threads {
-            let len = n_envs / threads + usize::from(t < n_envs % threads);
-            let slots: Vec<Slot<V>> = rest.by_ref().take(len).collect();
-            let n_cap = slots.len();
-            starts.push(start);
-            start += len;
-            chunks.push(Arc::new(Mutex::new(Chunk {
-                slots,
-                actions: vec![0.0; n_cap * V::ACTION_DIM],
-                obs: vec![0.0; n_cap * V::OBS_DIM],
-                rewards: vec![0.0; n_cap],
-                dones: vec![false; n_cap],
-                truncated: vec![false; n_cap],
-                finished: Vec::with_capacity(n_cap),
-            })));
-        }
-        let pool = if threads > 1 {
-            let shared = Arc::new(Shared {
-                epoch: AtomicU64::new(0),
-                command: AtomicU64::new(CMD_STEP),
-                finished_workers: AtomicUsize::new(0),
-                stop: AtomicBool::new(false),
-            });
-            let mut workers = Vec::with_capacity(threads - 1);
-            for (t, chunk) in chunks.iter().enumerate().skip(1) {
-                let (s, c) = (Arc::clone(&shared), Arc::clone(chunk));
-                let handle = std::thread::Builder::new()
-                    .name(format!("flyonic-env-{t}"))
-                    .spawn(move || worker_loop::<V>(s, c))
-                    .map_err(|e| Error::Other(format!("cannot start env worker thread {t}: {e}")))?;
-                workers.push(handle);
-            }
-            Some(Pool { shared, workers })
-        } else {
-            None
+        let local = Envs {
+            slots: rest.by_ref().take(len(0)).collect(),
         };
+        let mut start = len(0);
+        let mut workers = Vec::with_capacity(threads - 1);
+        for t in 1..threads {
+            let envs = Envs {
+                slots: rest.by_ref().take(len(t)).collect(),
+            };
+            let k = envs.slots.len();
+            let chunk = Arc::new(Mutex::new(Chunk {
+                envs,
+                actions: vec![0.0; k * V::ACTION_DIM],
+                obs: vec![0.0; k * V::OBS_DIM],
+                rewards: vec![0.0; k],
+                dones: vec![false; k],
+                truncated: vec![false; k],
+                finished: Vec::with_capacity(k),
+            }));
+            let (s, c) = (Arc::clone(&shared), Arc::clone(&chunk));
+            let handle = std::thread::Builder::new()
+                .name(format!("flyonic-env-{t}"))
+                .spawn(move || worker_loop::<V>(s, c))
+                .map_err(|e| Error::Other(format!("cannot start env worker thread {t}: {e}")))?;
+            workers.push(Worker { chunk, start, handle });
+            start += k;
+        }
         Ok(VecEnv {
             n: n_envs,
-            chunks,
-            starts,
-            pool,
+            local,
+            workers,
+            shared,
             finished: Vec::with_capacity(n_envs),
         })
     }
 
     /// Number of threads that step the envs.
     pub fn threads(&self) -> usize {
-        self.chunks.len()
+        self.workers.len() + 1
     }
 
-    /// Run `cmd` on every chunk: workers on theirs, this thread on chunk 0, then wait.
-    fn run(&mut self, cmd: u64) {
-        let Some(pool) = &self.pool else {
-            let mut c = lock(&self.chunks[0]);
-            if cmd == CMD_RESET {
-                c.reset();
-            } else {
-                c.step();
-            }
-            return;
-        };
-        let sh = &pool.shared;
+    /// Hand `cmd` to the workers (their inputs are in place).
+    fn signal(&self, cmd: u64) {
+        let sh = &self.shared;
         sh.finished_workers.store(0, Ordering::Release);
         sh.command.store(cmd, Ordering::Release);
         sh.epoch.fetch_add(1, Ordering::AcqRel);
-        for w in &pool.workers {
-            w.thread().unpark();
+        for w in &self.workers {
+            w.handle.thread().unpark();
         }
-        {
-            let mut c = lock(&self.chunks[0]);
-            if cmd == CMD_RESET {
-                c.reset();
-            } else {
-                c.step();
-            }
-        }
+    }
+
+    /// Wait until every worker has finished the current command.
+    fn wait(&self) {
         let mut spins = 0u32;
-        while sh.finished_workers.load(Ordering::Acquire) < pool.workers.len() {
+        while self.shared.finished_workers.load(Ordering::Acquire) < self.workers.len() {
             if spins < SPIN {
                 spins += 1;
                 std::hint::spin_loop();
@@ -277,21 +286,17 @@ impl<V: Vehicle> std::fmt::Debug for VecEnv<V> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("VecEnv")
             .field("num_envs", &self.n)
-            .field("threads", &self.chunks.len())
+            .field("threads", &self.threads())
             .finish_non_exhaustive()
     }
 }
 
 impl<V: Vehicle> Drop for VecEnv<V> {
     fn drop(&mut self) {
-        if let Some(pool) = self.pool.take() {
-            pool.shared.stop.store(true, Ordering::Release);
-            for w in &pool.workers {
-                w.thread().unpark();
-            }
-            for w in pool.workers {
-                let _ = w.join();
-            }
+        self.shared.stop.store(true, Ordering::Release);
+        for w in self.workers.drain(..) {
+            w.handle.thread().unpark();
+            let _ = w.handle.join();
         }
     }
 }
@@ -311,16 +316,14 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
 
     fn reset_all(&mut self, obs: &mut [f64]) {
         let od = V::OBS_DIM;
-        assert_eq!(
-            obs.len(),
-            self.n * od,
-            "reset_all: obs buffer must hold num_envs × obs_dim values"
-        );
-        self.run(CMD_RESET);
-        for (c, &start) in self.chunks.iter().zip(&self.starts) {
-            let c = lock(c);
-            let len = c.slots.len();
-            obs[start * od..(start + len) * od].copy_from_slice(&c.obs);
+        assert_eq!(obs.len(), self.n * od, "reset_all: obs buffer must hold num_envs × obs_dim values");
+        self.signal(CMD_RESET);
+        let k = self.local.slots.len();
+        self.local.reset(&mut obs[..k * od]);
+        self.wait();
+        for w in &self.workers {
+            let c = lock(&w.chunk);
+            obs[w.start * od..w.start * od + c.obs.len()].copy_from_slice(&c.obs);
         }
     }
 
@@ -333,30 +336,42 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
         truncated: &mut [bool],
     ) {
         let (n, od, ad) = (self.n, V::OBS_DIM, V::ACTION_DIM);
-        assert_eq!(
-            actions.len(),
-            n * ad,
-            "step: actions must hold num_envs × action_dim values"
-        );
+        assert_eq!(actions.len(), n * ad, "step: actions must hold num_envs × action_dim values");
         assert_eq!(obs.len(), n * od, "step: obs must hold num_envs × obs_dim values");
         assert!(
             rewards.len() == n && dones.len() == n && truncated.len() == n,
             "step: rewards, dones and truncated must hold num_envs values"
         );
-        for (c, &start) in self.chunks.iter().zip(&self.starts) {
-            let mut c = lock(c);
-            let len = c.slots.len();
-            c.actions
-                .copy_from_slice(&actions[start * ad..(start + len) * ad]);
+        if !self.workers.is_empty() {
+            for w in &self.workers {
+                let mut c = lock(&w.chunk);
+                let k = c.rewards.len();
+                c.actions.copy_from_slice(&actions[w.start * ad..(w.start + k) * ad]);
+            }
+            self.signal(CMD_STEP);
         }
-        self.run(CMD_STEP);
-        for (c, &start) in self.chunks.iter().zip(&self.starts) {
-            let mut c = lock(c);
-            let len = c.slots.len();
-            obs[start * od..(start + len) * od].copy_from_slice(&c.obs);
-            rewards[start..start + len].copy_from_slice(&c.rewards);
-            dones[start..start + len].copy_from_slice(&c.dones);
-            truncated[start..start + len].copy_from_slice(&c.truncated);
+        let k = self.local.slots.len();
+        self.local.step(
+            &actions[..k * ad],
+            Out {
+                obs: &mut obs[..k * od],
+                rewards: &mut rewards[..k],
+                dones: &mut dones[..k],
+                truncated: &mut truncated[..k],
+                finished: &mut self.finished,
+            },
+        );
+        if self.workers.is_empty() {
+            return;
+        }
+        self.wait();
+        for w in &self.workers {
+            let mut c = lock(&w.chunk);
+            let (s, k) = (w.start, c.rewards.len());
+            obs[s * od..(s + k) * od].copy_from_slice(&c.obs);
+            rewards[s..s + k].copy_from_slice(&c.rewards);
+            dones[s..s + k].copy_from_slice(&c.dones);
+            truncated[s..s + k].copy_from_slice(&c.truncated);
             self.finished.append(&mut c.finished);
         }
     }

@@ -102,6 +102,8 @@ pub struct WaypointEnv<V: Vehicle> {
     progress_prev: f64,
     projection: Projection,
     reached_in_step: bool,
+    /// `‖v_B‖` after the last step (for `info`).
+    speed: f64,
     obs: Vec<f64>,
     steps: usize,
     episode_return: f64,
@@ -161,6 +163,7 @@ impl<V: Vehicle> WaypointEnv<V> {
                 distance: 0.0,
             },
             reached_in_step: false,
+            speed: 0.0,
             obs: vec![0.0; V::OBS_DIM],
             steps: 0,
             episode_return: 0.0,
@@ -236,6 +239,7 @@ impl<V: Vehicle> WaypointEnv<V> {
         // first step recomputes it, so the start position's projection is kept for `info` instead.
         self.projection = self.course.project(&self.states[0].x_w);
         self.reached_in_step = false;
+        self.speed = self.states[0].v_b.norm();
         self.steps = 0;
         self.episode_return = 0.0;
         self.status = Status::Running;
@@ -270,6 +274,7 @@ impl<V: Vehicle> WaypointEnv<V> {
 
         let omega_norm = state.omega_b.norm();
         let speed = state.v_b.norm();
+        self.speed = speed;
         let mut end = termination::check(
             &self.limits,
             &TerminationInputs {
@@ -395,7 +400,7 @@ impl<V: Vehicle> WaypointEnv<V> {
             reached_in_step: self.reached_in_step,
             progress: self.progress,
             path_length: self.course.norm_way(),
-            speed: state.v_b.norm(),
+            speed: self.speed,
             off_path: self.projection.distance,
             episode_return: self.episode_return,
             completion_time: if self.course.complete() && self.course.n_targets() > 0 {

@@ -7,7 +7,7 @@
 //!   (Julia's `normlogpdf(μ, σ, a)` summed over dimensions);
 //! * `∂ log π/∂μ_d = z_d/σ_d`, `∂ log π/∂logσ_d = z_d² − 1`;
 //! * exact entropy `H = Σ_d (logσ_d + ½(1 + ln 2π))`;
-//! * RLZoo 0.5.12's entropy term `H_rlzoo = (n_a (ln 2π + 1) + Σ_d logσ_d)/2` — [QUIRK] the logσ sum
+//! * RLZoo 0.5.12's entropy term `H_rlzoo = (n_a (ln 2π + 1) + Σ_d logσ_d)/2` — (quirk) the logσ sum
 //!   is halved as well, so its gradient is ½ per dimension instead of 1.
 //!
 //! Standard normals come from the Box–Muller transform written out here (not `rand_distr`): it is

@@ -52,6 +52,13 @@ pub trait Real:
             .for_each(|(d, &y)| *d = *d * (Self::one() - y * y));
     }
 
+    /// `C[m×n] += A[m×k]·B[n×k]ᵀ` for small `m` (acting on a few envs) without the packing
+    /// `gemm` does; returns `false` (and leaves `C` alone) where this type or CPU has no such
+    /// kernel. Slice lengths are checked by the caller.
+    fn small_abt_acc(_m: usize, _k: usize, _n: usize, _a: &[Self], _b: &[Self], _c: &mut [Self]) -> bool {
+        false
+    }
+
     /// Conversion from `f64` (rounding to nearest for `f32`).
     fn of(x: f64) -> Self;
 
@@ -100,6 +107,18 @@ impl Real for f32 {
             return;
         }
         d.iter_mut().zip(y).for_each(|(d, &y)| *d *= 1.0 - y * y);
+    }
+
+    fn small_abt_acc(m: usize, k: usize, n: usize, a: &[f32], b: &[f32], c: &mut [f32]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if m <= 16 && std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            assert!(a.len() >= m * k && b.len() >= n * k && c.len() >= m * n);
+            // SAFETY: the CPU supports AVX2 and FMA (checked above); lengths checked above.
+            unsafe { avx2::abt_small(m, k, n, a, b, c) };
+            return true;
+        }
+        let _ = (m, k, n, a, b, c);
+        false
     }
 
     #[inline]
@@ -185,6 +204,80 @@ mod avx2 {
     pub(super) unsafe fn tanh_backprop(y: &[f32], d: &mut [f32]) {
         d.iter_mut().zip(y).for_each(|(d, &y)| *d *= 1.0 - y * y);
     }
+
+    /// `C += A·Bᵀ` (row-major `A [m×k]`, `B [n×k]`, `C [m×n]`) by dot products: blocks of up to
+    /// four rows of A against two rows of B, eight 8-lane FMA accumulators, scalar tail for
+    /// `k mod 8`.
+    ///
+    /// # Safety
+    /// AVX2 and FMA must be available; `a`, `b`, `c` must hold `m·k`, `n·k`, `m·n` elements.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn abt_small(m: usize, k: usize, n: usize, a: &[f32], b: &[f32], c: &mut [f32]) {
+        let mut r = 0;
+        while r < m {
+            let rows = (m - r).min(4);
+            match rows {
+                4 => block::<4>(r, k, n, a, b, c),
+                3 => block::<3>(r, k, n, a, b, c),
+                2 => block::<2>(r, k, n, a, b, c),
+                _ => block::<1>(r, k, n, a, b, c),
+            }
+            r += rows;
+        }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn hsum(v: std::arch::x86_64::__m256) -> f32 {
+        use std::arch::x86_64::*;
+        let s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+        let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+        _mm_cvtss_f32(_mm_add_ss(s, _mm_shuffle_ps(s, s, 1)))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[allow(clippy::needless_range_loop)] // j indexes three arrays and a pointer offset together
+    unsafe fn block<const R: usize>(r0: usize, k: usize, n: usize, a: &[f32], b: &[f32], c: &mut [f32]) {
+        use std::arch::x86_64::*;
+        let k8 = k & !7;
+        let (pa, pb) = (a.as_ptr().add(r0 * k), b.as_ptr());
+        let tail = |j: usize, o: usize| -> f32 { (k8..k).map(|t| a[(r0 + j) * k + t] * b[o * k + t]).sum() };
+        let mut o = 0;
+        while o + 2 <= n {
+            let (w0, w1) = (pb.add(o * k), pb.add((o + 1) * k));
+            let mut acc0 = [_mm256_setzero_ps(); R];
+            let mut acc1 = [_mm256_setzero_ps(); R];
+            let mut i = 0;
+            while i < k8 {
+                let (v0, v1) = (_mm256_loadu_ps(w0.add(i)), _mm256_loadu_ps(w1.add(i)));
+                for j in 0..R {
+                    let x = _mm256_loadu_ps(pa.add(j * k + i));
+                    acc0[j] = _mm256_fmadd_ps(x, v0, acc0[j]);
+                    acc1[j] = _mm256_fmadd_ps(x, v1, acc1[j]);
+                }
+                i += 8;
+            }
+            for j in 0..R {
+                c[(r0 + j) * n + o] += hsum(acc0[j]) + tail(j, o);
+                c[(r0 + j) * n + o + 1] += hsum(acc1[j]) + tail(j, o + 1);
+            }
+            o += 2;
+        }
+        if o < n {
+            let w0 = pb.add(o * k);
+            let mut acc0 = [_mm256_setzero_ps(); R];
+            let mut i = 0;
+            while i < k8 {
+                let v0 = _mm256_loadu_ps(w0.add(i));
+                for j in 0..R {
+                    acc0[j] = _mm256_fmadd_ps(_mm256_loadu_ps(pa.add(j * k + i)), v0, acc0[j]);
+                }
+                i += 8;
+            }
+            for j in 0..R {
+                c[(r0 + j) * n + o] += hsum(acc0[j]) + tail(j, o);
+            }
+        }
+    }
 }
 
 /// `C[m×n] ← A[m×k] · B[n×k]ᵀ + β·C` (a dense layer's forward pass `Y = X·Wᵀ`).
@@ -194,6 +287,9 @@ pub fn gemm_abt<T: Real>(m: usize, k: usize, n: usize, a: &[T], b: &[T], beta: T
         "gemm_abt: slice too short"
     );
     if m == 0 || n == 0 {
+        return;
+    }
+    if beta == T::one() && T::small_abt_acc(m, k, n, a, b, c) {
         return;
     }
     // SAFETY: lengths checked above; `c` is a unique borrow so it aliases neither input.
@@ -313,6 +409,33 @@ mod tests {
         assert!(worst < 1e-6, "max abs error {worst}");
         assert!(tanh_f32(f32::NAN).is_nan());
         assert_eq!(tanh_f32(1e30), tanh_f32(9.0));
+    }
+
+    #[test]
+    fn small_batch_kernel_matches_gemm() {
+        // Every row-block size (1–4 rows, 1–16 rows in all), odd and even output counts and a
+        // k with a tail (21 = 2·8 + 5), against the packed GEMM in f64.
+        for (m, k, n) in [(1, 21, 7), (3, 8, 2), (8, 256, 256), (16, 21, 5), (5, 3, 1)] {
+            let a: Vec<f32> = (0..m * k).map(|i| ((i as f32) * 0.37).sin()).collect();
+            let b: Vec<f32> = (0..n * k).map(|i| ((i as f32) * 0.11).cos()).collect();
+            let c0: Vec<f32> = (0..m * n).map(|i| i as f32 * 0.01).collect();
+            let mut c = c0.clone();
+            if !<f32 as Real>::small_abt_acc(m, k, n, &a, &b, &mut c) {
+                return; // no AVX2/FMA on this CPU: nothing to compare
+            }
+            let (a64, b64): (Vec<f64>, Vec<f64>) = (
+                a.iter().map(|&x| x as f64).collect(),
+                b.iter().map(|&x| x as f64).collect(),
+            );
+            let mut r: Vec<f64> = c0.iter().map(|&x| x as f64).collect();
+            gemm_abt(m, k, n, &a64, &b64, 1.0, &mut r);
+            for (x, y) in c.iter().zip(&r) {
+                assert!(
+                    (*x as f64 - y).abs() < 1e-5 * (1.0 + y.abs()),
+                    "{m}×{k}×{n}: {x} vs {y}"
+                );
+            }
+        }
     }
 
     #[test]

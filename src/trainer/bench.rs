@@ -56,7 +56,7 @@ pub struct BenchReport {
     pub threads: usize,
     /// Transitions in the measured interval.
     pub transitions: u64,
-    /// Its wall time [s].
+    /// Its wall time (in s).
     pub seconds: f64,
     /// `transitions / seconds`.
     pub transitions_per_s: f64,
@@ -132,13 +132,13 @@ pub fn bench_training(opts: &BenchOptions) -> Result<BenchReport> {
 pub struct NetBenchReport {
     /// Parameters of actor + critic.
     pub params: usize,
-    /// Acting on 8 observations (normalise, actor forward, sample, log-prob) [µs].
+    /// Acting on 8 observations (normalise, actor forward, sample, log-prob) (in µs).
     pub act_8_us: f64,
-    /// PPO loss and gradient (actor and critic, forward and backward) for 2048 rows [ms].
+    /// PPO loss and gradient (actor and critic, forward and backward) for 2048 rows (in ms).
     pub loss_grad_2048_ms: f64,
-    /// Its arithmetic rate (2 flops per multiply-add of the GEMMs) [GFLOP/s].
+    /// Its arithmetic rate (2 flops per multiply-add of the GEMMs) (in GFLOP/s).
     pub loss_grad_gflops: f64,
-    /// One ADAM step over all parameters [µs].
+    /// One ADAM step over all parameters (in µs).
     pub adam_us: f64,
 }
 

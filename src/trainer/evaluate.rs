@@ -27,15 +27,15 @@ pub struct EvalMetrics {
     pub episodes: usize,
     /// Fraction of successful episodes.
     pub success_rate: f64,
-    /// Mean `norm_way / t_end` over successes [m/s] (NaN if none).
+    /// Mean `norm_way / t_end` over successes (in m/s) (NaN if none).
     pub avg_velocity: f64,
-    /// Mean `t_end` over successes [s] (NaN if none).
+    /// Mean `t_end` over successes (in s) (NaN if none).
     pub avg_completion_time: f64,
-    /// Smallest `t_end` over successes [s] (NaN if none).
+    /// Smallest `t_end` over successes (in s) (NaN if none).
     pub best_completion_time: f64,
     /// Mean episode return.
     pub mean_return: f64,
-    /// Mean episode length [steps].
+    /// Mean episode length (in steps).
     pub mean_length: f64,
 }
 
