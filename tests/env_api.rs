@@ -6,6 +6,14 @@ use flyonic::env::config::{EnvConfig, EnvKind, NextNextAfterLast, Phase, Waypoin
 use flyonic::env::{env_rng, make_env, EndReason, Environment, HoverController, Quadrotor3d, Vtol2d};
 use flyonic::Vec3;
 
+/// The message of an expected error.
+fn err<T>(r: flyonic::Result<T>) -> String {
+    match r {
+        Ok(_) => panic!("expected an error"),
+        Err(e) => e.to_string(),
+    }
+}
+
 fn straight_up(n_targets: usize, spacing: f64) -> Vec<Vec3> {
     (0..=n_targets)
         .map(|i| Vec3::new(0.0, 0.0, spacing * i as f64))
@@ -124,7 +132,7 @@ fn time_limit_is_a_truncation_after_480_steps() {
     assert!((info.progress - u * 0.025 * 480.0 * 481.0 / 2.0).abs() < 1e-9);
     assert!((info.speed - 480.0 * u).abs() < 1e-12);
     // Stepping an ended episode is an error until reset.
-    let e = env.step(&[0.0; 4]).err().expect("an error").to_string();
+    let e = err(env.step(&[0.0; 4]));
     assert!(e.contains("ended (time_limit)") && e.contains("reset"), "{e}");
 }
 
@@ -200,25 +208,17 @@ fn success_with_bonus_and_after_last_entries() {
 #[test]
 fn bad_actions_are_errors_on_the_single_env_path() {
     let mut env = make_env(&EnvConfig::quadrotor3d()).unwrap();
-    let e = env.step(&[0.0; 4]).err().expect("an error").to_string();
+    let e = err(env.step(&[0.0; 4]));
     assert!(e.contains("not been reset"), "{e}");
     env.reset(&mut env_rng(1, 0)).unwrap();
-    let e = env.step(&[0.0; 3]).err().expect("an error").to_string();
+    let e = err(env.step(&[0.0; 3]));
     assert!(
         e.contains("action") && e.contains("3 values") && e.contains("must have 4"),
         "{e}"
     );
-    let e = env
-        .step(&[0.0, f64::NAN, 0.0, 0.0])
-        .err()
-        .expect("an error")
-        .to_string();
+    let e = err(env.step(&[0.0, f64::NAN, 0.0, 0.0]));
     assert!(e.contains("action[1]") && e.contains("finite"), "{e}");
-    let e = env
-        .step(&[0.0, 0.0, f64::INFINITY, 0.0])
-        .err()
-        .expect("an error")
-        .to_string();
+    let e = err(env.step(&[0.0, 0.0, f64::INFINITY, 0.0]));
     assert!(e.contains("action[2]"), "{e}");
     // The episode is untouched by the rejected calls.
     assert_eq!(env.info().steps, 0);
@@ -237,16 +237,13 @@ fn degenerate_waypoints_are_rejected_at_reset() {
         (vec![], "N + 1 points"),
     ];
     for (w, needle) in cases {
-        let e = env.reset_with_waypoints(&w).err().expect("an error").to_string();
+        let e = err(env.reset_with_waypoints(&w));
         assert!(e.contains(needle), "{e}");
     }
     // A 2D course must lie in the x–z plane.
     let mut env = make_env(&EnvConfig::vtol2d()).unwrap();
-    let e = env
-        .reset_with_waypoints(&[Vec3::zeros(), Vec3::new(1.0, 0.5, 1.0), Vec3::new(2.0, 0.0, 2.0)])
-        .err()
-        .expect("an error")
-        .to_string();
+    let e =
+        err(env.reset_with_waypoints(&[Vec3::zeros(), Vec3::new(1.0, 0.5, 1.0), Vec3::new(2.0, 0.0, 2.0)]));
     assert!(e.contains("x–z plane"), "{e}");
     // Fixed waypoints with a zero-length segment are rejected when the config is built.
     let cfg = EnvConfig {
@@ -259,11 +256,7 @@ fn degenerate_waypoints_are_rejected_at_reset() {
         ]),
         ..EnvConfig::quadrotor3d()
     };
-    assert!(make_env(&cfg)
-        .err()
-        .expect("an error")
-        .to_string()
-        .contains("zero-length"));
+    assert!(err(make_env(&cfg)).contains("zero-length"));
 }
 
 /// Hover holds still in 2D exactly (2·(m g/2) = m g in f64): the fast-phase reward at rest on the
@@ -317,4 +310,29 @@ fn every_kind_runs_a_random_episode_to_its_end() {
         assert!(info.end.is_some(), "{kind:?} ended");
         assert!((info.episode_return - ret).abs() < 1e-9);
     }
+}
+
+/// The TOML example of docs/environments.md parses and means what the text says.
+#[test]
+fn the_documented_config_example_parses() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/environments.md")).unwrap();
+    let start = doc.find("```toml\n").expect("a toml block") + "```toml\n".len();
+    let text = &doc[start..start + doc[start..].find("```").unwrap()];
+    let cfg = EnvConfig::from_toml_str(text, "docs/environments.md").unwrap();
+    assert_eq!(cfg.phase, Phase::Fast);
+    assert_eq!(cfg.gravity, [0.0; 3]);
+    assert_eq!(
+        (cfg.off_path_limit, cfg.fast.v_max, cfg.fast.v_min),
+        (1.0, 30.0, 4.0)
+    );
+    // The module docs carry the full example too.
+    let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/env/config.rs")).unwrap();
+    let block: String = src
+        .lines()
+        .skip_while(|l| !l.starts_with("//! ```toml"))
+        .skip(1)
+        .take_while(|l| !l.starts_with("//! ```"))
+        .map(|l| format!("{}\n", l.trim_start_matches("//!").trim_start()))
+        .collect();
+    EnvConfig::from_toml_str(&block, "src/env/config.rs").unwrap();
 }

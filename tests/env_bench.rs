@@ -31,7 +31,11 @@ fn env_single_only() {
     let (mut best_p, mut best_e) = (0.0f64, 0.0f64);
     for _ in 0..5 {
         best_p = best_p.max(flyonic::bench::crazyflie_physics(5_000_000).per_second());
-        best_e = best_e.max(flyonic::env::bench::quadrotor3d_single(&cfg, 5_000_000).unwrap().per_second());
+        best_e = best_e.max(
+            flyonic::env::bench::quadrotor3d_single(&cfg, 5_000_000)
+                .unwrap()
+                .per_second(),
+        );
     }
     println!("physics only {best_p:>12.0} steps/s ({:.1} ns)", 1e9 / best_p);
     println!("single env   {best_e:>12.0} steps/s ({:.1} ns)", 1e9 / best_e);
@@ -41,8 +45,15 @@ fn env_single_only() {
 #[ignore = "benchmark; run by hand with --release --ignored --nocapture"]
 fn env_vec_only() {
     let cfg = flyonic::env::EnvConfig::quadrotor3d();
-    let threads: usize = std::env::var("FLYONIC_BENCH_THREADS").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
-    for n in [1, 8, 64] {
+    let threads: usize = std::env::var("FLYONIC_BENCH_THREADS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let sizes: Vec<usize> = std::env::var("FLYONIC_BENCH_ENVS")
+        .ok()
+        .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or(vec![1, 8, 64]);
+    for n in sizes {
         if n < threads {
             continue;
         }
@@ -51,6 +62,9 @@ fn env_vec_only() {
             let t = flyonic::env::bench::quadrotor3d_vec(&cfg, n, threads, 8_000_000 / n as u64).unwrap();
             best = best.max(t.per_second());
         }
-        println!("vec env {n} envs x {threads} threads {best:>12.0} steps/s ({:.1} ns)", 1e9 / best);
+        println!(
+            "vec env {n} envs x {threads} threads {best:>12.0} steps/s ({:.1} ns)",
+            1e9 / best
+        );
     }
 }

@@ -10,6 +10,14 @@ use flyonic::env::{
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// The message of an expected error.
+fn err<T>(r: flyonic::Result<T>) -> String {
+    match r {
+        Ok(_) => panic!("expected an error"),
+        Err(e) => e.to_string(),
+    }
+}
+
 /// Actions near hover with noise, so that episodes end in different ways and at different steps.
 fn actions(rng: &mut ChaCha8Rng, n: usize, nan_at: Option<usize>) -> Vec<f64> {
     let mut a: Vec<f64> = (0..n * 4)
@@ -180,29 +188,14 @@ fn a_nan_action_ends_only_that_episode() {
 #[test]
 fn invalid_construction_is_an_error() {
     let cfg = EnvConfig::quadrotor3d();
-    assert!(VecEnv::<Quadrotor>::new(&cfg, 0, 1, 1)
-        .err()
-        .expect("an error")
-        .to_string()
-        .contains("n_envs"));
-    assert!(VecEnv::<Quadrotor>::new(&cfg, 2, 1, 3)
-        .err()
-        .expect("an error")
-        .to_string()
-        .contains("threads"));
+    assert!(err(VecEnv::<Quadrotor>::new(&cfg, 0, 1, 1)).contains("n_envs"));
+    assert!(err(VecEnv::<Quadrotor>::new(&cfg, 2, 1, 3)).contains("threads"));
     let bad = EnvConfig {
         r_tol: f64::NAN,
         ..cfg
     };
-    assert!(make_vec_env(&bad, 2, 1, 1)
-        .err()
-        .expect("an error")
-        .to_string()
-        .contains("r_tol"));
+    assert!(err(make_vec_env(&bad, 2, 1, 1)).contains("r_tol"));
     // A vtol2d config on the quadrotor vehicle is refused with the env named.
-    let e = VecEnv::<Quadrotor>::new(&EnvConfig::vtol2d(), 2, 1, 1)
-        .err()
-        .expect("an error")
-        .to_string();
+    let e = err(VecEnv::<Quadrotor>::new(&EnvConfig::vtol2d(), 2, 1, 1));
     assert!(e.contains("vtol2d"), "{e}");
 }

@@ -5,8 +5,8 @@
 //! `gravity` ([0, 0, −9.81]), `coefficients` (`"corrected"`; the Crazyflie set, ignored by
 //! `vtol2d` as on the Julia side), `off_path_limit` (5.0), `r_tol` (0.5 for the quadrotors, 1.0
 //! for `vtol2d`), `next_next_after_last` (`"keep"` or `"zero"`).
-//! `input`: `waypoints` [N+1][3] (required except for `office`, which flies its fixed track and
-//! ignores them; N ≥ 2), `actions` [T][na] (na = 4, or 2 for `vtol2d`; raw policy outputs).
+//! `input`: `waypoints` \[N+1\]\[3\] (required except for `office`, which flies its fixed track and
+//! ignores them; N ≥ 2), `actions` \[T\]\[na\] (na = 4, or 2 for `vtol2d`; raw policy outputs).
 //! The quadrotor and 2D rollouts start at rest at the origin, the office one at its first point;
 //! N (and with it the time limit 3·N s) comes from the waypoint list.
 

@@ -35,7 +35,12 @@ pub struct BenchArgs {
 }
 
 fn line(label: &str, t: &flyonic::bench::Throughput, unit: &str) {
-    println!("{label}  {:>12.0} {unit}/s  ({} in {:.3} s)", t.per_second(), t.steps, t.seconds);
+    println!(
+        "{label}  {:>12.0} {unit}/s  ({} in {:.3} s)",
+        t.per_second(),
+        t.steps,
+        t.seconds
+    );
 }
 
 /// Run the chosen benchmarks and print one line per measurement.
@@ -44,7 +49,11 @@ pub fn run(args: BenchArgs) -> flyonic::Result<ExitCode> {
     if all || args.what == What::Physics {
         std::hint::black_box(flyonic::bench::crazyflie_physics(args.steps / 10));
         let t = flyonic::bench::crazyflie_physics(args.steps);
-        line("physics  crazyflie_model + rigid_body_simple       1 thread ", &t, "steps");
+        line(
+            "physics  crazyflie_model + rigid_body_simple       1 thread ",
+            &t,
+            "steps",
+        );
     }
     if all || args.what == What::Env {
         for (label, t) in flyonic::env::bench::standard(args.steps)? {

@@ -50,7 +50,11 @@ pub struct FlyArgs {
 
 /// Run `flyonic fly`.
 pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
-    let given = args.config.as_deref().map(EnvConfig::from_toml_file).transpose()?;
+    let given = args
+        .config
+        .as_deref()
+        .map(EnvConfig::from_toml_file)
+        .transpose()?;
     let (mut cfg, policy) = match args.controller.as_str() {
         "hover" | "random" => (given.unwrap_or_else(|| EnvConfig::default_for(args.env)), None),
         path => {
@@ -66,10 +70,19 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
     let mut controller: Box<dyn Controller> = match policy {
         Some(p) => Box::new(p),
         None if args.controller == "hover" => Box::new(HoverController::for_config(&cfg)?),
-        None => Box::new(RandomController::with_rng(spec.action_space.clone(), env_rng(args.seed, 1))),
+        None => Box::new(RandomController::with_rng(
+            spec.action_space.clone(),
+            env_rng(args.seed, 1),
+        )),
     };
     let mut rng = env_rng(args.seed, 0);
-    let traj = rollout::fly(env.as_mut(), controller.as_mut(), &mut rng, args.seed, args.max_steps)?;
+    let traj = rollout::fly(
+        env.as_mut(),
+        controller.as_mut(),
+        &mut rng,
+        args.seed,
+        args.max_steps,
+    )?;
     let files = traj.write_files(&args.out)?;
     let steps = traj.points.len() - 1;
     println!(
@@ -82,7 +95,8 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
         traj.points.last().map_or(1, |p| p.reached),
         traj.n_targets,
         traj.episode_return,
-        traj.completion_time.map_or(String::new(), |t| format!(", completion time {t:.3} s")),
+        traj.completion_time
+            .map_or(String::new(), |t| format!(", completion time {t:.3} s")),
     );
     for f in files {
         println!("wrote {}", f.display());

@@ -74,7 +74,7 @@ impl EnvSpec {
 /// Gymnasium's `info`: what a step (or reset) leaves behind besides the observation and reward.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepInfo {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub t: f64,
     /// Steps taken in this episode.
     pub steps: usize,
@@ -84,17 +84,17 @@ pub struct StepInfo {
     pub n_targets: usize,
     /// A target was reached in this step.
     pub reached_in_step: bool,
-    /// Progress along the path (spec §5.2) [m].
+    /// Progress along the path (spec §5.2) \[m\].
     pub progress: f64,
-    /// Length of the real path, `norm_way` [m].
+    /// Length of the real path, `norm_way` \[m\].
     pub path_length: f64,
-    /// Speed `‖v_B‖` [m/s].
+    /// Speed `‖v_B‖` \[m/s\].
     pub speed: f64,
-    /// Distance to the path, `‖x_W − φ‖` [m].
+    /// Distance to the path, `‖x_W − φ‖` \[m\].
     pub off_path: f64,
     /// Sum of the rewards of this episode so far.
     pub episode_return: f64,
-    /// Completion time t_end [s], once every target is reached.
+    /// Completion time t_end \[s\], once every target is reached.
     pub completion_time: Option<f64>,
     /// Why the episode ended, once it has.
     pub end: Option<EndReason>,

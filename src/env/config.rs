@@ -82,11 +82,11 @@ pub enum Phase {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PhaseParams {
-    /// Speed below which `s_vmin = 10^(‖v‖ − v_min)` scales the reward down [m/s].
+    /// Speed below which `s_vmin = 10^(‖v‖ − v_min)` scales the reward down \[m/s\].
     pub v_min: f64,
-    /// Speed above which `s_vmax = 10^(v_max − ‖v‖)` scales it down; also in `k_s = s·2·v_max·Δt/L` [m/s].
+    /// Speed above which `s_vmax = 10^(v_max − ‖v‖)` scales it down; also in `k_s = s·2·v_max·Δt/L` \[m/s\].
     pub v_max: f64,
-    /// Path distance above which `s_gd = exp(−e + d_max)` scales it down [m].
+    /// Path distance above which `s_gd = exp(−e + d_max)` scales it down \[m\].
     pub d_max: f64,
     /// Weight k_ω of the body-rate penalty.
     pub k_omega: f64,
@@ -367,7 +367,7 @@ pub enum NamedStart {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum StartPosition {
-    /// A fixed point in W [m] (3D and 2D resets: the origin).
+    /// A fixed point in W \[m\] (3D and 2D resets: the origin).
     Point([f64; 3]),
     /// A named position.
     Named(NamedStart),
@@ -381,10 +381,10 @@ pub struct InitialState {
     pub position: StartPosition,
     /// Attitude `R_W` as rows (columns are the body axes in W). Must be a rotation (to 1e-9).
     pub rotation: [[f64; 3]; 3],
-    /// Body velocity `v_B` [m/s].
+    /// Body velocity `v_B` \[m/s\].
     #[serde(default)]
     pub velocity_b: [f64; 3],
-    /// Body rate `ω_B` [rad/s].
+    /// Body rate `ω_B` \[rad/s\].
     #[serde(default)]
     pub omega_b: [f64; 3],
 }
@@ -435,23 +435,23 @@ pub struct EnvConfig {
     pub slow: PhaseParams,
     /// Constants of the fast phase.
     pub fast: PhaseParams,
-    /// Gravity acceleration in W [m/s²]; `true`/`false` in a file mean (0, 0, −9.81)/(0, 0, 0).
+    /// Gravity acceleration in W \[m/s²\]; `true`/`false` in a file mean (0, 0, −9.81)/(0, 0, 0).
     /// Default on (spec Q1: the stored `RigidBodies.jl` has it off).
     #[serde(deserialize_with = "gravity_from_spec")]
     pub gravity: [f64; 3],
     /// Crazyflie coefficient set (thrust polynomial, inertia and damping together); quadrotors only.
     pub coefficients: Coefficients,
-    /// Waypoint acceptance radius r_tol [m] (reached when ‖x − w‖ < r_tol).
+    /// Waypoint acceptance radius r_tol \[m\] (reached when ‖x − w‖ < r_tol).
     pub r_tol: f64,
     /// N, the number of waypoints including the start point (the course has N + 1 points).
     pub num_waypoints: usize,
     /// Waypoint source.
     pub waypoints: WaypointConfig,
-    /// The episode ends when ‖x − φ‖ exceeds this [m].
+    /// The episode ends when ‖x − φ‖ exceeds this \[m\].
     pub off_path_limit: f64,
-    /// The episode ends when t > N · this [s].
+    /// The episode ends when t > N · this \[s\].
     pub time_limit_per_waypoint: f64,
-    /// Time step Δt [s].
+    /// Time step Δt \[s\].
     pub dt: f64,
     /// The start state.
     pub initial: InitialState,
@@ -541,7 +541,7 @@ impl EnvConfig {
         Vec3::from(self.gravity)
     }
 
-    /// Time limit `N · time_limit_per_waypoint` [s] (the episode ends when t exceeds it).
+    /// Time limit `N · time_limit_per_waypoint` \[s\] (the episode ends when t exceeds it).
     pub fn time_limit(&self) -> f64 {
         self.num_waypoints as f64 * self.time_limit_per_waypoint
     }

@@ -128,7 +128,7 @@ impl Course {
         self.n_targets
     }
 
-    /// `norm_way`: the length of the N − 1 real segments [m].
+    /// `norm_way`: the length of the N − 1 real segments \[m\].
     pub fn norm_way(&self) -> f64 {
         self.norm_way
     }
@@ -201,7 +201,6 @@ impl Course {
             distance: (x - point).norm(),
         }
     }
-
 
     /// The environments' progress (spec §5.2): `Σ_{i=1..k} ‖w_i − w_{i−1}‖ + ‖w_k − φ‖`.
     #[inline]

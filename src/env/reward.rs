@@ -15,9 +15,9 @@ pub struct RewardParams {
     pub phase: Phase,
     /// v_min, v_max, d_max, k_ω of that phase.
     pub constants: PhaseParams,
-    /// Δt [s] (in `k_s`).
+    /// Δt \[s\] (in `k_s`).
     pub dt: f64,
-    /// Waypoint radius r_tol [m] (in `r_wp`).
+    /// Waypoint radius r_tol \[m\] (in `r_wp`).
     pub r_tol: f64,
     /// Height below which the fall penalty 1 is paid: 0 m (3D), −2 m (2D).
     pub fall_height: f64,
@@ -26,21 +26,21 @@ pub struct RewardParams {
 /// Everything the reward reads from the environment after a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RewardInputs {
-    /// `‖v_B‖` [m/s].
+    /// `‖v_B‖` \[m/s\].
     pub speed: f64,
-    /// `e = ‖x_W − φ‖`, distance to the projected point [m].
+    /// `e = ‖x_W − φ‖`, distance to the projected point \[m\].
     pub off_path: f64,
-    /// Progress after the step [m].
+    /// Progress after the step \[m\].
     pub progress: f64,
-    /// Progress before the step [m].
+    /// Progress before the step \[m\].
     pub progress_prev: f64,
-    /// `norm_way`, length of the real path L [m].
+    /// `norm_way`, length of the real path L \[m\].
     pub norm_way: f64,
-    /// Distance to the waypoint reached in this step, `‖x_W − w[cp − 1]‖`, if one was [m].
+    /// Distance to the waypoint reached in this step, `‖x_W − w[cp − 1]‖`, if one was \[m\].
     pub reached_distance: Option<f64>,
-    /// Body-rate penalty measure: `‖ω_B‖` (3D) or `|ω_B,z|` (2D) [rad/s].
+    /// Body-rate penalty measure: `‖ω_B‖` (3D) or `|ω_B,z|` (2D) \[rad/s\].
     pub body_rate: f64,
-    /// Height `x_W,z` [m].
+    /// Height `x_W,z` \[m\].
     pub height: f64,
 }
 

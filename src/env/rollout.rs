@@ -17,17 +17,17 @@ use std::path::Path;
 pub struct TrajectoryPoint {
     /// Step index (0 = after reset).
     pub step: usize,
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
-    /// Position in W [m].
+    /// Position in W \[m\].
     pub x_w: [f64; 3],
-    /// Velocity in B [m/s].
+    /// Velocity in B \[m/s\].
     pub v_b: [f64; 3],
-    /// Velocity in W, `R_W·v_B` [m/s].
+    /// Velocity in W, `R_W·v_B` \[m/s\].
     pub v_w: [f64; 3],
-    /// Speed ‖v‖ [m/s].
+    /// Speed ‖v‖ \[m/s\].
     pub speed: f64,
-    /// Body rate in B [rad/s].
+    /// Body rate in B \[rad/s\].
     pub omega_b: [f64; 3],
     /// Attitude, rows of `R_W`.
     pub r_w: [[f64; 3]; 3],
@@ -35,9 +35,9 @@ pub struct TrajectoryPoint {
     pub action: Vec<f64>,
     /// Reward of that step (0 at index 0).
     pub reward: f64,
-    /// Progress along the path [m].
+    /// Progress along the path \[m\].
     pub progress: f64,
-    /// Distance to the path [m].
+    /// Distance to the path \[m\].
     pub off_path: f64,
     /// Targets reached so far (start included).
     pub reached: usize,
@@ -52,15 +52,15 @@ pub struct Trajectory {
     pub controller: String,
     /// Seed of the waypoint draw.
     pub seed: u64,
-    /// Δt [s].
+    /// Δt \[s\].
     pub dt: f64,
-    /// Waypoint radius [m].
+    /// Waypoint radius \[m\].
     pub r_tol: f64,
     /// N, targets including the start point.
     pub n_targets: usize,
     /// The N + 1 course points (the last one is the dummy).
     pub waypoints: Vec<[f64; 3]>,
-    /// `norm_way` [m].
+    /// `norm_way` \[m\].
     pub path_length: f64,
     /// One entry per step, plus the reset state first.
     pub points: Vec<TrajectoryPoint>,
@@ -70,7 +70,7 @@ pub struct Trajectory {
     pub episode_return: f64,
     /// Every target reached.
     pub success: bool,
-    /// t at success [s].
+    /// t at success \[s\].
     pub completion_time: Option<f64>,
 }
 
@@ -211,7 +211,7 @@ pub struct RolloutRecord {
     pub rewards: Vec<f64>,
     /// `done` of each step (the rollout stops at the first true).
     pub dones: Vec<bool>,
-    /// t at the end [s].
+    /// t at the end \[s\].
     pub t_end: f64,
     /// Reached flag of each target (start included).
     pub reached: Vec<bool>,

@@ -57,11 +57,11 @@ impl std::fmt::Display for EndReason {
 /// The limits of the termination test.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
-    /// Floor height [m]: −1 (3D), −5 (2D).
+    /// Floor height \[m\]: −1 (3D), −5 (2D).
     pub z_min: f64,
-    /// `N · time_limit_per_waypoint` [s].
+    /// `N · time_limit_per_waypoint` \[s\].
     pub time_limit: f64,
-    /// Off-path distance [m].
+    /// Off-path distance \[m\].
     pub off_path: f64,
 }
 
@@ -97,15 +97,15 @@ pub struct Termination {
 
 /// `done = ‖ω‖ > 100 ∨ ‖v‖ > 100 ∨ z < z_min ∨ t > T ∨ e > off_path ∨ all reached`.
 ///
-/// Comparisons are written `!(value <= limit)`, identical to `value > limit` for numbers, so a
-/// NaN in the state also ends the episode (the original's `>` would never fire on NaN).
+/// Each test is the original's comparison (`value > limit`, `z < z_min`) or NaN, so a NaN in the
+/// state also ends the episode (the original's comparisons never fire on NaN).
 #[inline]
 pub fn check(l: &Limits, s: &TerminationInputs) -> Termination {
-    let body_rate = !(s.body_rate <= MAX_BODY_RATE);
-    let speed = !(s.speed <= MAX_SPEED);
-    let crashed = !(s.height >= l.z_min);
+    let body_rate = above(s.body_rate, MAX_BODY_RATE);
+    let speed = above(s.speed, MAX_SPEED);
+    let crashed = s.height < l.z_min || s.height.is_nan();
     let time = s.t > l.time_limit;
-    let off_path = !(s.off_path <= l.off_path);
+    let off_path = above(s.off_path, l.off_path);
     let success = s.complete;
     let terminated = body_rate || speed || crashed || off_path || success;
     let done = terminated || time;
@@ -136,6 +136,12 @@ pub fn check(l: &Limits, s: &TerminationInputs) -> Termination {
         truncated: time && !terminated,
         reason: Some(reason),
     }
+}
+
+/// `v > limit`, or NaN.
+#[inline]
+fn above(v: f64, limit: f64) -> bool {
+    v > limit || v.is_nan()
 }
 
 #[cfg(test)]

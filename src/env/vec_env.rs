@@ -4,6 +4,8 @@
 //! `set_stream(i)`, so what env i does depends only on (seed, i) and its actions — never on the
 //! number of threads. With `threads > 1` the envs are split into contiguous chunks, one per thread;
 //! the calling thread steps chunk 0 and persistent workers the others (spin briefly, then park).
+//! A chunk whose worker has not picked up the command by the time the caller is done with its own
+//! is run by the caller (each chunk runs exactly once per step, whoever runs it).
 //! A step of one env costs ~0.1 µs, so threads pay off only for many envs per thread; see
 //! [`MIN_ENVS_PER_THREAD`] and `docs/performance.md`.
 
@@ -126,21 +128,41 @@ struct Shared {
     epoch: AtomicU64,
     command: AtomicU64,
     finished_workers: AtomicUsize,
+    workers: usize,
+    /// The thread waiting for the workers (the caller of the current command).
+    waiter: Mutex<Option<std::thread::Thread>>,
     stop: AtomicBool,
 }
 
 /// A worker: its thread and the chunk it steps.
 struct Worker<V: Vehicle> {
     chunk: Arc<Mutex<Chunk<V>>>,
+    /// The last command (epoch) somebody took on for this chunk: the worker, or the calling
+    /// thread when it is done with its own envs before the worker woke up.
+    claim: Arc<AtomicU64>,
     /// Index of its first env.
     start: usize,
     handle: JoinHandle<()>,
 }
 
-/// Busy-wait iterations before a worker parks.
-const SPIN: u32 = 20_000;
+/// Busy-wait iterations before a thread parks (a few µs): long enough to catch the next command
+/// of a busy training loop, short enough not to steal a core on an oversubscribed machine.
+const SPIN: u32 = 2_000;
 
-fn worker_loop<V: Vehicle>(shared: Arc<Shared>, chunk: Arc<Mutex<Chunk<V>>>) {
+/// Run command `epoch` on `chunk` unless somebody else has taken it on; count it as finished.
+/// Returns whether this call ran it.
+fn take_on<V: Vehicle>(shared: &Shared, chunk: &Mutex<Chunk<V>>, claim: &AtomicU64, epoch: u64) -> bool {
+    // fetch_max never moves the claim back, so a worker that wakes up late for an old command
+    // cannot reopen a newer one.
+    if claim.fetch_max(epoch, Ordering::AcqRel) >= epoch {
+        return false;
+    }
+    lock(chunk).run(shared.command.load(Ordering::Acquire));
+    shared.finished_workers.fetch_add(1, Ordering::AcqRel);
+    true
+}
+
+fn worker_loop<V: Vehicle>(shared: Arc<Shared>, chunk: Arc<Mutex<Chunk<V>>>, claim: Arc<AtomicU64>) {
     let mut seen = 0u64;
     loop {
         let mut spins = 0u32;
@@ -159,9 +181,13 @@ fn worker_loop<V: Vehicle>(shared: Arc<Shared>, chunk: Arc<Mutex<Chunk<V>>>) {
             }
         }
         seen = shared.epoch.load(Ordering::Acquire);
-        let cmd = shared.command.load(Ordering::Acquire);
-        lock(&chunk).run(cmd);
-        shared.finished_workers.fetch_add(1, Ordering::AcqRel);
+        if take_on(&shared, &chunk, &claim, seen)
+            && shared.finished_workers.load(Ordering::Acquire) == shared.workers
+        {
+            if let Some(t) = lock(&shared.waiter).as_ref() {
+                t.unpark();
+            }
+        }
     }
 }
 
@@ -212,6 +238,8 @@ impl<V: Vehicle> VecEnv<V> {
             epoch: AtomicU64::new(0),
             command: AtomicU64::new(CMD_STEP),
             finished_workers: AtomicUsize::new(0),
+            workers: threads - 1,
+            waiter: Mutex::new(None),
             stop: AtomicBool::new(false),
         });
         let len = |t: usize| n_envs / threads + usize::from(t < n_envs % threads);
@@ -235,12 +263,18 @@ impl<V: Vehicle> VecEnv<V> {
                 truncated: vec![false; k],
                 finished: Vec::with_capacity(k),
             }));
-            let (s, c) = (Arc::clone(&shared), Arc::clone(&chunk));
+            let claim = Arc::new(AtomicU64::new(0));
+            let (s, c, cl) = (Arc::clone(&shared), Arc::clone(&chunk), Arc::clone(&claim));
             let handle = std::thread::Builder::new()
                 .name(format!("flyonic-env-{t}"))
-                .spawn(move || worker_loop::<V>(s, c))
+                .spawn(move || worker_loop::<V>(s, c, cl))
                 .map_err(|e| Error::Other(format!("cannot start env worker thread {t}: {e}")))?;
-            workers.push(Worker { chunk, start, handle });
+            workers.push(Worker {
+                chunk,
+                claim,
+                start,
+                handle,
+            });
             start += k;
         }
         Ok(VecEnv {
@@ -257,26 +291,33 @@ impl<V: Vehicle> VecEnv<V> {
         self.workers.len() + 1
     }
 
-    /// Hand `cmd` to the workers (their inputs are in place).
-    fn signal(&self, cmd: u64) {
+    /// Hand `cmd` to the workers (their inputs are in place); returns its epoch.
+    fn signal(&self, cmd: u64) -> u64 {
         let sh = &self.shared;
+        *lock(&sh.waiter) = Some(std::thread::current());
         sh.finished_workers.store(0, Ordering::Release);
         sh.command.store(cmd, Ordering::Release);
-        sh.epoch.fetch_add(1, Ordering::AcqRel);
+        let epoch = sh.epoch.fetch_add(1, Ordering::AcqRel) + 1;
         for w in &self.workers {
             w.handle.thread().unpark();
         }
+        epoch
     }
 
-    /// Wait until every worker has finished the current command.
-    fn wait(&self) {
+    /// Finish command `epoch`: run the chunks no worker has taken on yet on this thread (a busy
+    /// machine may not schedule a worker in time), then wait for the rest (the last worker to
+    /// finish unparks us). Each chunk runs exactly once, so results do not depend on who ran it.
+    fn finish(&self, epoch: u64) {
+        for w in &self.workers {
+            take_on(&self.shared, &w.chunk, &w.claim, epoch);
+        }
         let mut spins = 0u32;
         while self.shared.finished_workers.load(Ordering::Acquire) < self.workers.len() {
             if spins < SPIN {
                 spins += 1;
                 std::hint::spin_loop();
             } else {
-                std::thread::yield_now();
+                std::thread::park();
             }
         }
     }
@@ -316,11 +357,15 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
 
     fn reset_all(&mut self, obs: &mut [f64]) {
         let od = V::OBS_DIM;
-        assert_eq!(obs.len(), self.n * od, "reset_all: obs buffer must hold num_envs × obs_dim values");
-        self.signal(CMD_RESET);
+        assert_eq!(
+            obs.len(),
+            self.n * od,
+            "reset_all: obs buffer must hold num_envs × obs_dim values"
+        );
+        let epoch = self.signal(CMD_RESET);
         let k = self.local.slots.len();
         self.local.reset(&mut obs[..k * od]);
-        self.wait();
+        self.finish(epoch);
         for w in &self.workers {
             let c = lock(&w.chunk);
             obs[w.start * od..w.start * od + c.obs.len()].copy_from_slice(&c.obs);
@@ -336,19 +381,25 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
         truncated: &mut [bool],
     ) {
         let (n, od, ad) = (self.n, V::OBS_DIM, V::ACTION_DIM);
-        assert_eq!(actions.len(), n * ad, "step: actions must hold num_envs × action_dim values");
+        assert_eq!(
+            actions.len(),
+            n * ad,
+            "step: actions must hold num_envs × action_dim values"
+        );
         assert_eq!(obs.len(), n * od, "step: obs must hold num_envs × obs_dim values");
         assert!(
             rewards.len() == n && dones.len() == n && truncated.len() == n,
             "step: rewards, dones and truncated must hold num_envs values"
         );
+        let mut epoch = 0;
         if !self.workers.is_empty() {
             for w in &self.workers {
                 let mut c = lock(&w.chunk);
                 let k = c.rewards.len();
-                c.actions.copy_from_slice(&actions[w.start * ad..(w.start + k) * ad]);
+                c.actions
+                    .copy_from_slice(&actions[w.start * ad..(w.start + k) * ad]);
             }
-            self.signal(CMD_STEP);
+            epoch = self.signal(CMD_STEP);
         }
         let k = self.local.slots.len();
         self.local.step(
@@ -364,7 +415,7 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
         if self.workers.is_empty() {
             return;
         }
-        self.wait();
+        self.finish(epoch);
         for w in &self.workers {
             let mut c = lock(&w.chunk);
             let (s, k) = (w.start, c.rewards.len());

@@ -20,9 +20,9 @@ pub trait Vehicle: Clone + Send + std::fmt::Debug + 'static {
     const OBS_DIM: usize;
     /// Length of the action.
     const ACTION_DIM: usize;
-    /// The episode ends below this height [m].
+    /// The episode ends below this height \[m\].
     const Z_MIN: f64;
-    /// The fall penalty is paid below this height [m].
+    /// The fall penalty is paid below this height \[m\].
     const FALL_HEIGHT: f64;
     /// Names of the observation entries.
     const OBS_NAMES: &'static [&'static str];

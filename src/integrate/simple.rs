@@ -77,7 +77,7 @@ impl Default for SimpleOptions {
 /// t1   = t0 + Δt;                   v_B1 = R1ᵀ·v_W1
 /// ```
 /// Only the first Magnus term is used and `R1` is not re-orthonormalised (quirks of the original).
-#[inline]
+#[inline(always)]
 pub fn rigid_body_simple(
     w: &Wrench,
     s: &RigidBodyState,

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 
 const PANEL: f64 = 360.0;
 const MARGIN: f64 = 48.0;
-const GAP: f64 = 40.0;
+const GAP: f64 = 64.0;
 const TOP: f64 = 40.0;
 
 /// Data range → pixel box, with "nice" ticks.
@@ -130,6 +130,16 @@ fn axes(s: &mut String, f: &Frame, title: &str, xlabel: &str, ylabel: &str) {
     );
 }
 
+/// Open a group clipped to the frame (closed by `</g>`), so circles near the edge stay inside.
+fn clip(s: &mut String, f: &Frame) {
+    let id = format!("clip{:.0}", f.px);
+    let _ = writeln!(
+        s,
+        r##"<clipPath id="{id}"><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}"/></clipPath><g clip-path="url(#{id})">"##,
+        f.px, f.py, f.w, f.h
+    );
+}
+
 fn fmt_tick(t: f64) -> String {
     let s = format!("{t:.3}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
@@ -160,10 +170,12 @@ fn polyline(s: &mut String, f: &Frame, pts: impl Iterator<Item = (f64, f64)>, co
 /// A spatial panel: course (dashed), waypoints with r_tol circles, flown path.
 fn spatial_panel(s: &mut String, traj: &Trajectory, px: f64, axes_ij: (usize, usize), labels: (&str, &str)) {
     let (i, j) = axes_ij;
+    // The waypoints with their r_tol circles, and the flown path.
+    let r = traj.r_tol;
     let all = traj
         .waypoints
         .iter()
-        .map(|w| (w[i], w[j]))
+        .flat_map(|w| [(w[i] - r, w[j] - r), (w[i] + r, w[j] + r)])
         .chain(traj.points.iter().map(|p| (p.x_w[i], p.x_w[j])))
         .filter(|(a, b)| a.is_finite() && b.is_finite());
     let (mut xr, mut yr) = (
@@ -196,6 +208,7 @@ fn spatial_panel(s: &mut String, traj: &Trajectory, px: f64, axes_ij: (usize, us
         &format!("{} [m]", labels.0),
         &format!("{} [m]", labels.1),
     );
+    clip(s, &f);
     // Course polyline (dummy segment fainter).
     let n = traj.n_targets;
     polyline(s, &f, traj.waypoints[..n].iter().map(|w| (w[i], w[j])), "#999");
@@ -232,6 +245,7 @@ fn spatial_panel(s: &mut String, traj: &Trajectory, px: f64, axes_ij: (usize, us
         );
     }
     polyline(s, &f, traj.points.iter().map(|p| (p.x_w[i], p.x_w[j])), "#1f5fbf");
+    s.push_str("</g>\n");
 }
 
 fn speed_panel(s: &mut String, traj: &Trajectory, px: f64) {
@@ -252,6 +266,7 @@ fn speed_panel(s: &mut String, traj: &Trajectory, px: f64) {
         y: (0.0, vmax * 1.08),
     };
     axes(s, &f, "speed ‖v‖ over time", "t [s]", "speed [m/s]");
+    clip(s, &f);
     polyline(s, &f, traj.points.iter().map(|p| (p.t, p.speed)), "#1f5fbf");
     // Mark the steps in which a waypoint was reached.
     for w in traj.points.windows(2) {
@@ -265,6 +280,7 @@ fn speed_panel(s: &mut String, traj: &Trajectory, px: f64) {
             );
         }
     }
+    s.push_str("</g>\n");
 }
 
 /// The SVG document for `traj`.

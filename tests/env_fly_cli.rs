@@ -1,0 +1,86 @@
+//! `flyonic fly` writes a trajectory (CSV, JSON) and a plot (SVG) for every env and controller,
+//! and refuses a controller it cannot load with a clear message.
+
+use std::process::Command;
+
+fn fly(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_flyonic"))
+        .arg("fly")
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn fly_writes_trajectory_and_plot() {
+    let base = std::env::temp_dir().join(format!("flyonic-fly-{}", std::process::id()));
+    for (env, controller) in [
+        ("quadrotor3d", "hover"),
+        ("vtol2d", "random"),
+        ("office", "random"),
+    ] {
+        let dir = base.join(format!("{env}-{controller}"));
+        let (ok, stdout, stderr) = fly(&[
+            "--env",
+            env,
+            "--controller",
+            controller,
+            "--seed",
+            "4",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(ok, "{stderr}");
+        assert!(stdout.contains(env) && stdout.contains("steps"), "{stdout}");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("trajectory.json")).unwrap()).unwrap();
+        let points = json["points"].as_array().unwrap();
+        let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+        // Header + one row per point (the reset state first).
+        assert_eq!(csv.lines().count(), points.len() + 1);
+        assert!(csv.starts_with("step,t,x,y,z,"));
+        assert_eq!(json["env"], env);
+        assert!(
+            json["end"].is_string(),
+            "every default episode ends: {}",
+            json["end"]
+        );
+        let svg = std::fs::read_to_string(dir.join("trajectory.svg")).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        let panels = if env == "vtol2d" { 2 } else { 3 };
+        assert_eq!(svg.matches("<clipPath").count(), panels);
+    }
+    // Hover in 3D runs to the time limit: 480 steps.
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(base.join("quadrotor3d-hover/trajectory.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(json["points"].as_array().unwrap().len(), 481);
+    assert_eq!(json["end"], "time_limit");
+    std::fs::remove_dir_all(&base).unwrap();
+}
+
+#[test]
+fn fly_rejects_unknown_controllers() {
+    let dir = std::env::temp_dir().join(format!("flyonic-fly-bad-{}", std::process::id()));
+    let (ok, _, stderr) = fly(&[
+        "--controller",
+        "no/such/policy.safetensors",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("--controller") && stderr.contains("no such file"),
+        "{stderr}"
+    );
+    let (ok, _, stderr) = fly(&["--controller", "Cargo.toml", "--out", dir.to_str().unwrap()]);
+    assert!(!ok, "a file that is not a policy is refused: {stderr}");
+    assert!(!dir.exists());
+}
