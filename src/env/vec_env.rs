@@ -249,6 +249,9 @@ impl<V: Vehicle> VecEnv<V> {
         };
         let mut start = len(0);
         let mut workers = Vec::with_capacity(threads - 1);
+        // Every worker passes this barrier once its thread has started (thread start-up allocates,
+        // e.g. the native thread name), so no allocation can happen later inside `step`.
+        let started = Arc::new(std::sync::Barrier::new(threads));
         for t in 1..threads {
             let envs = Envs {
                 slots: rest.by_ref().take(len(t)).collect(),
@@ -264,10 +267,18 @@ impl<V: Vehicle> VecEnv<V> {
                 finished: Vec::with_capacity(k),
             }));
             let claim = Arc::new(AtomicU64::new(0));
-            let (s, c, cl) = (Arc::clone(&shared), Arc::clone(&chunk), Arc::clone(&claim));
+            let (s, c, cl, b) = (
+                Arc::clone(&shared),
+                Arc::clone(&chunk),
+                Arc::clone(&claim),
+                Arc::clone(&started),
+            );
             let handle = std::thread::Builder::new()
                 .name(format!("flyonic-env-{t}"))
-                .spawn(move || worker_loop::<V>(s, c, cl))
+                .spawn(move || {
+                    b.wait();
+                    worker_loop::<V>(s, c, cl)
+                })
                 .map_err(|e| Error::Other(format!("cannot start env worker thread {t}: {e}")))?;
             workers.push(Worker {
                 chunk,
@@ -277,6 +288,7 @@ impl<V: Vehicle> VecEnv<V> {
             });
             start += k;
         }
+        started.wait();
         Ok(VecEnv {
             n: n_envs,
             local,
