@@ -4,7 +4,7 @@
 //! Layout, in reading order: [`params`] (typed parameter sets) → [`model`] (force/torque models)
 //! → [`integrate`] (rigid-body integrators) → [`path`] (waypoints and progress) → [`cases`]
 //! (the JSON case format and replay) → `julia` (the jlrs parity bridge, feature `julia`) →
-//! [`env`] (RL environments) → [`policy`] / [`trainer`] (PPO) → `cli` (the `flyonic` binary).
+//! [`env`](mod@env) (RL environments) → [`policy`] / [`trainer`] (PPO) → `cli` (the `flyonic` binary).
 //!
 //! Frames and names: `_w` = world frame W (z up), `_b` = body frame B. `x_w` position in W,
 //! `v_b` velocity in B, `r_w` rotation matrix whose columns are the body axes in W

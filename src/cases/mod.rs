@@ -31,16 +31,11 @@
 //!   kept, never read;
 //! * file `input_source`: written by [`emit`] to keep the `source` of the inputs it filled in.
 //!
-//! # Adding `env_rollout`
+//! # `env_rollout`
 //!
-//! `env_rollout` is a known [`Function`] that replay reports as unsupported. To support it:
-//! 1. add a variant `CaseInput::EnvRollout(..)` and replace the `Function::EnvRollout` arm of
-//!    [`input::parse_input`] (helpers: [`input::Fields`]: `choice`, `vec3_or`, `real_or`,
-//!    `points3`, `rows`, `check_keys`);
-//! 2. add the arm to [`eval::evaluate`] returning the outputs in the order of
-//!    [`Function::outputs`] (kinds `Matrix`, `Vector`, `Real`, `Bools` already exist);
-//! 3. set [`Function::is_supported`] to true for it;
-//! 4. generate cases in [`random`] where `RandomOptions::include_rollouts` is checked.
+//! Rollout cases are parsed and flown by [`rollout`] on the environments of [`crate::env`]
+//! (reset, then one step per action row until the first `done`); random ones are drawn when
+//! `RandomOptions::include_rollouts` is set (`flyonic parity --rollouts`).
 
 pub mod compare;
 pub mod eval;

@@ -14,10 +14,15 @@ mod train;
 /// flyonic: the Flyonic drone simulator, its RL environments and PPO training, in Rust.
 ///
 /// Start here:
-///   flyonic train                      train the 3D quadrotor (slow phase) on the built-in config
-///   flyonic fly --env quadrotor3d --controller hover --out runs/hover
-///   flyonic replay validation/*.json   check the physics against the recorded reference cases
-///   flyonic bench                      measure simulator speed
+///   flyonic train                                  train the 3D quadrotor, slow phase (built-in config)
+///   flyonic train configs/quadrotor3d_fast.toml    then the fast phase, starting from the slow checkpoint
+///   flyonic eval runs/quadrotor3d_slow/checkpoint.safetensors --episodes 200
+///   flyonic fly --env quadrotor3d --controller hover --out runs/hover     (CSV, JSON, SVG plot)
+///   flyonic replay validation/*.json               check the physics against the reference cases
+///   flyonic bench                                  measure simulator and training speed
+///
+/// Configs for every phase are in configs/; the equations, options and quirks in docs/.
+/// `flyonic <command> --help` explains each command.
 #[derive(Parser)]
 #[command(name = "flyonic", version, about, long_about, verbatim_doc_comment)]
 struct Cli {

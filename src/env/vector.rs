@@ -54,9 +54,9 @@ pub struct EpisodeSummary {
     pub length: usize,
     /// Every waypoint reached in order.
     pub success: bool,
-    /// Simulated time at the end of the episode [s].
+    /// Simulated time at the end of the episode \[s\].
     pub t_end: f64,
-    /// Length of the waypoint polyline without the dummy segment (`norm_way`) [m].
+    /// Length of the waypoint polyline without the dummy segment (`norm_way`) \[m\].
     pub path_length: f64,
     /// The episode ended on the time limit.
     pub truncated: bool,

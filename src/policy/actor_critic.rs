@@ -2,7 +2,8 @@
 //!
 //! * Actor: trunk `obs → h₁ → … → h_k` (activation on every trunk layer), then heads
 //!   `μ = W_μ h_k + b_μ` and, state-dependent (faithful), `logσ = W_σ h_k + b_σ`. The two heads
-//!   are stored as one fused `[2 n_a × h_k]` layer so a forward pass is one product; with
+//!   are stored as one fused `[2 n_a × h_k]` layer so a forward pass is one product (initialised
+//!   as two separate `Dense(h_k, n_a)` layers, see [`ActorCritic::new`]); with
 //!   state-independent `logσ` the head is `μ` only and `logσ` is a free parameter vector.
 //! * Critic: `obs → h₁ → … → h_k → 1` (activation on the hidden layers, identity output).
 //!
@@ -192,11 +193,22 @@ impl<T: Real> ActorCritic<T> {
         })
     }
 
-    /// Freshly initialised networks: Glorot-uniform weights, zero biases (spec §7.1; actor first,
-    /// then critic, as the original draws them), free `logσ` at `log_std_init`.
+    /// Freshly initialised networks: Glorot-uniform weights, zero biases, free `logσ` at
+    /// `log_std_init` (spec §7.1).
+    ///
+    /// One RNG in the original's order (`ActorCritic(actor = GaussianNetwork(pre, μ, logσ),
+    /// critic)` with keyword arguments evaluated left to right, every `Dense(in, out)` drawing
+    /// `W = glorot_uniform(rng, out, in)` column-major and a bias of zeros that draws nothing):
+    /// actor trunk layers in order, then all of `W_μ` with the bound `√(6/(h + n_a))` of a
+    /// `Dense(h, n_a)`, then all of `W_σ` with the same bound (not the fused `[2 n_a × h]`
+    /// layer's `√(6/(h + 2 n_a))`), then the critic layers in order.
     pub fn new<R: Rng + ?Sized>(spec: &ActorCriticSpec, rng: &mut R) -> Result<Self> {
         let mut ac = Self::zeros(spec)?;
-        ac.actor.init_glorot(&mut ac.params, rng);
+        let heads = match spec.log_std {
+            LogStdMode::StateDependent => 1,
+            LogStdMode::StateIndependent => 1,
+        };
+        ac.actor.init_glorot_stacked_head(&mut ac.params, rng, heads);
         if let Some(o) = ac.log_std_offset {
             let v = T::of(spec.log_std_init);
             ac.params[o..o + spec.action_dim].iter_mut().for_each(|p| *p = v);
@@ -322,6 +334,71 @@ mod tests {
         let o = ac.log_std_offset().unwrap();
         assert_eq!(&ac.params[o..o + 4], &[-0.5; 4]);
         assert_eq!(ac.num_params(), (5632 + 65792 + 256 * 4 + 4) + 4 + 71_681);
+    }
+
+    /// Each head is a `Dense(256, 4)`: |w| < a = √(6/(256 + 4)) = 0.151911. The fused layer's
+    /// bound √(6/(256 + 8)) = 0.150756 would cap the draws below 0.99240·a; 1024 draws per head
+    /// all stay under that with probability 0.99240¹⁰²⁴ ≈ 4·10⁻⁴, so each head's maximum must
+    /// exceed the fused bound (the seed is fixed, so this is deterministic).
+    #[test]
+    fn each_head_block_uses_its_own_dense_bound() {
+        let ac = ActorCritic::<f32>::new(&spec_3d(), &mut ChaCha8Rng::seed_from_u64(123)).unwrap();
+        let a = (6.0f32 / 260.0).sqrt();
+        let fused = (6.0f32 / 264.0).sqrt();
+        for name in ["actor.mu.weight", "actor.log_std.weight"] {
+            let t = ac.tensors().iter().find(|t| t.name == name).unwrap();
+            assert_eq!(t.len(), 1024);
+            let w = &ac.params[t.offset..t.offset + t.len()];
+            let max = w.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+            assert!(max < a && max > 0.95 * a, "{name}: max |w| {max}, bound {a}");
+            assert!(max > fused, "{name}: max |w| {max} ≤ fused-layer bound {fused}");
+        }
+        // The trunk keeps its own bound √(6/(21 + 256)).
+        let t = &ac.tensors()[0];
+        let a0 = (6.0f32 / 277.0).sqrt();
+        let max = ac.params[t.offset..t.offset + t.len()]
+            .iter()
+            .fold(0.0f32, |m, x| m.max(x.abs()));
+        assert!(max < a0 && max > 0.95 * a0, "trunk max {max}, bound {a0}");
+    }
+
+    /// The draw order of spec §7.1, rebuilt from raw draws of the same seed: actor trunk, `W_μ`,
+    /// `W_σ`, critic trunk, critic output; each `W [out, in]` filled column-major (Julia's
+    /// `rand(Float32, out, in)`) with `(u − ½)·√(24/(in + out))`; biases zero and drawing nothing.
+    #[test]
+    fn draw_order_matches_flux() {
+        let spec = ActorCriticSpec {
+            obs_dim: 3,
+            action_dim: 2,
+            hidden: vec![5, 4],
+            activation: Activation::Tanh,
+            log_std: LogStdMode::StateDependent,
+            log_std_init: 0.0,
+        };
+        let ac = ActorCritic::<f32>::new(&spec, &mut ChaCha8Rng::seed_from_u64(9)).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut expected = vec![0.0f32; ac.num_params()];
+        let order = [
+            "actor.trunk.0.weight",
+            "actor.trunk.1.weight",
+            "actor.mu.weight",
+            "actor.log_std.weight",
+            "critic.trunk.0.weight",
+            "critic.trunk.1.weight",
+            "critic.out.weight",
+        ];
+        for name in order {
+            let t = ac.tensors().iter().find(|t| t.name == name).unwrap();
+            let (out, inp) = (t.shape[0], t.shape[1]);
+            let scale = (24.0f32 / (inp + out) as f32).sqrt();
+            for i in 0..inp {
+                for o in 0..out {
+                    let u: f32 = rng.random();
+                    expected[t.offset + o * inp + i] = (u - 0.5) * scale;
+                }
+            }
+        }
+        assert_eq!(ac.params, expected);
     }
 
     #[test]

@@ -128,15 +128,38 @@ impl Mlp {
 
     /// Flux 0.12's `glorot_uniform` for every weight, zero biases:
     /// `W_oi = (u − ½)·√(24/(in + out))`, `u ~ U[0, 1)` in f32, i.e. `U(−a, a)` with `a = √(6/(in+out))`.
-    /// Draws go in Julia's column-major order of `W [out × in]` (output index fastest).
+    /// Draws go in Julia's column-major order of `W [out × in]` (output index fastest), layer by
+    /// layer; biases draw nothing (Flux's `zeros` bias).
     pub fn init_glorot<T: Real, R: Rng + ?Sized>(&self, params: &mut [T], rng: &mut R) {
-        for l in &self.layers {
-            let scale = (24.0f32 / (l.in_dim + l.out_dim) as f32).sqrt();
-            for i in 0..l.in_dim {
-                for o in 0..l.out_dim {
-                    let u: f32 = rng.random();
-                    params[l.weight + o * l.in_dim + i] = T::of(((u - 0.5) * scale) as f64);
-                }
+        self.init_glorot_stacked_head(params, rng, 1);
+    }
+
+    /// As [`Mlp::init_glorot`], but the last layer `[out × in]` is `heads` separate
+    /// `Dense(in, out/heads)` layers stacked row-wise (the fused `μ`/`logσ` head of
+    /// [`super::ActorCritic`]): block `k` (rows `k·out/heads .. (k+1)·out/heads`) is drawn whole,
+    /// column-major, before block `k + 1`, each with its own bound `√(24/(in + out/heads))·½`.
+    ///
+    /// # Panics
+    /// If `heads` is 0 or does not divide the last layer's width (a programming error).
+    pub fn init_glorot_stacked_head<T: Real, R: Rng + ?Sized>(
+        &self,
+        params: &mut [T],
+        rng: &mut R,
+        heads: usize,
+    ) {
+        let last = self.layers.len() - 1;
+        for (n, l) in self.layers.iter().enumerate() {
+            let blocks = if n == last { heads } else { 1 };
+            assert!(
+                blocks > 0 && l.out_dim % blocks == 0,
+                "{blocks} heads do not split {} outputs",
+                l.out_dim
+            );
+            let rows = l.out_dim / blocks;
+            let w = &mut params[l.weight..l.weight + l.out_dim * l.in_dim];
+            // Row-major storage: block k is the contiguous slice of rows k·rows .. (k+1)·rows.
+            for block in w.chunks_exact_mut(rows * l.in_dim) {
+                glorot_fill(block, rows, l.in_dim, rng);
             }
             params[l.bias..l.bias + l.out_dim]
                 .iter_mut()
@@ -195,6 +218,20 @@ impl Mlp {
                 let dx = &mut lo[l - 1][..batch * layer.in_dim];
                 gemm_ab(batch, layer.out_dim, layer.in_dim, dz, w, T::zero(), dx);
             }
+        }
+    }
+}
+
+/// Fill a row-major `w [out × in]` as Flux 0.12's `glorot_uniform(rng, out, in)`:
+/// `w_oi = (u − ½)·√(24/(in + out))`, `u ~ U[0, 1)` drawn in f32 in column-major order
+/// (output index fastest, as Julia fills `rand(Float32, out, in)`).
+pub fn glorot_fill<T: Real, R: Rng + ?Sized>(w: &mut [T], out_dim: usize, in_dim: usize, rng: &mut R) {
+    assert_eq!(w.len(), out_dim * in_dim, "weight block has the wrong size");
+    let scale = (24.0f32 / (in_dim + out_dim) as f32).sqrt();
+    for i in 0..in_dim {
+        for o in 0..out_dim {
+            let u: f32 = rng.random();
+            w[o * in_dim + i] = T::of(((u - 0.5) * scale) as f64);
         }
     }
 }
