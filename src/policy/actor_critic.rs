@@ -205,7 +205,7 @@ impl<T: Real> ActorCritic<T> {
     pub fn new<R: Rng + ?Sized>(spec: &ActorCriticSpec, rng: &mut R) -> Result<Self> {
         let mut ac = Self::zeros(spec)?;
         let heads = match spec.log_std {
-            LogStdMode::StateDependent => 1,
+            LogStdMode::StateDependent => 2,
             LogStdMode::StateIndependent => 1,
         };
         ac.actor.init_glorot_stacked_head(&mut ac.params, rng, heads);

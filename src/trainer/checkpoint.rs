@@ -18,7 +18,7 @@
 //! Files are written atomically: to `<name>.tmp` in the same directory, flushed to disk, then
 //! renamed over the target, so a crash or Ctrl-C never leaves a half-written checkpoint.
 
-use super::config::TrainConfig;
+use super::config::{PolicyConfig, TrainConfig};
 use super::learner::Learner;
 use crate::policy::{ActorCritic, Adam, Policy, RunningMeanStd};
 use crate::{Error, Result};
@@ -86,6 +86,15 @@ pub struct CheckpointMeta {
     pub env_state: Option<serde_json::Value>,
     /// The run loop's bookkeeping.
     pub run: serde_json::Value,
+}
+
+/// The config-file spelling of a unit enum (`tanh`, `state_dependent`, …).
+fn name<S: Serialize>(v: &S) -> String {
+    match serde_json::to_value(v) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(e) => format!("<{e}>"),
+    }
 }
 
 /// Bytes of f32 / f64 slices, little-endian.
@@ -364,9 +373,56 @@ impl Checkpoint {
         Ok(())
     }
 
+    /// Refuse a warm start whose network would compute something else with the same tensors:
+    /// `policy.activation`, `policy.log_std`, `policy.squash` and `policy.obs_norm` of `policy`
+    /// (the new run's config) must equal the checkpoint's. The error names the field and both
+    /// values. (Sizes are checked tensor by tensor in [`Checkpoint::load_weights`].)
+    pub fn check_policy_compat(&self, policy: &PolicyConfig) -> Result<()> {
+        let old = &self.config.policy;
+        let pairs = [
+            (
+                "policy.activation",
+                name(&old.activation),
+                name(&policy.activation),
+            ),
+            ("policy.log_std", name(&old.log_std), name(&policy.log_std)),
+            ("policy.squash", name(&old.squash), name(&policy.squash)),
+            (
+                "policy.obs_norm",
+                old.obs_norm.to_string(),
+                policy.obs_norm.to_string(),
+            ),
+        ];
+        for (field, was, now) in pairs {
+            if was != now {
+                return Err(Error::invalid(
+                    field,
+                    &now,
+                    format!(
+                        "the checkpoint {} was trained with {field} = {was}; set {field} = {was} to warm \
+                         start from it",
+                        self.path.display()
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Copy the weights into `net` (same sizes required; every tensor is checked).
     pub fn load_weights(&self, net: &mut ActorCritic<f32>) -> Result<()> {
-        self.check_dims(&self.meta.env_kind, net.obs_dim(), net.action_dim())?;
+        let m = &self.meta;
+        if m.obs_dim != net.obs_dim() || m.action_dim != net.action_dim() {
+            return Err(self.err(format!(
+                "trained for env `{}` (observations {}, actions {}); the network to load into has \
+                 observations {}, actions {}",
+                m.env_kind,
+                m.obs_dim,
+                m.action_dim,
+                net.obs_dim(),
+                net.action_dim()
+            )));
+        }
         for t in net.tensors().to_vec() {
             let v = self.read_f32(&t.name, &t.shape).map_err(|e| {
                 Error::Other(format!(
@@ -560,11 +616,67 @@ mod tests {
             e.contains("actor.trunk.0.weight") && e.contains("[32, 2]") && e.contains("[16, 2]"),
             "{e}"
         );
-        // Other env sizes.
+        // Other env sizes, straight into `load_weights`: the message names the checkpoint's env
+        // once and both sizes (it used to name the checkpoint's env as "this env" too).
+        let mut wide = ActorCritic::<f32>::zeros(&cfg.network_spec(21, 4)).unwrap();
+        let e = c.load_weights(&mut wide).unwrap_err().to_string();
+        assert_eq!(e.matches("point_mass").count(), 1, "{e}");
+        assert!(
+            e.contains("observations 2, actions 1") && e.contains("observations 21, actions 4"),
+            "{e}"
+        );
         let e = c.check_dims("quadrotor3d", 21, 4).unwrap_err().to_string();
         assert!(
             e.contains("point_mass") && e.contains("quadrotor3d") && e.contains("21"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn warm_start_refuses_other_activation_log_std_squash_or_obs_norm() {
+        use crate::policy::{Activation, LogStdMode};
+        use crate::trainer::config::SquashKind;
+        let cfg = toy();
+        let l = Learner::new(&cfg, 2, 1).unwrap();
+        let p = tmp("compat");
+        save(&p, &l, "point_mass", &[0.0; 16], None, serde_json::Value::Null).unwrap();
+        let c = Checkpoint::read(&p).unwrap();
+        c.check_policy_compat(&cfg.policy).unwrap();
+        // The toy config keeps the faithful kinds: tanh, state-dependent logσ, raw actions, no
+        // observation statistics; change one at a time, expecting "invalid FIELD = NEW: … FIELD = OLD".
+        let was = &cfg.policy;
+        assert_eq!(
+            (was.activation, was.log_std, was.squash, was.obs_norm),
+            (
+                Activation::Tanh,
+                LogStdMode::StateDependent,
+                SquashKind::None,
+                false
+            )
+        );
+        let mut cases = Vec::new();
+        let mut p = was.clone();
+        p.activation = Activation::Relu;
+        cases.push(("policy.activation", p, "tanh", "relu"));
+        let mut p = was.clone();
+        p.log_std = LogStdMode::StateIndependent;
+        cases.push(("policy.log_std", p, "state_dependent", "state_independent"));
+        let mut p = was.clone();
+        p.squash = SquashKind::Clip;
+        cases.push(("policy.squash", p, "none", "clip"));
+        let mut p = was.clone();
+        p.obs_norm = true;
+        cases.push(("policy.obs_norm", p, "false", "true"));
+        for (field, other, old, new) in cases {
+            let e = c.check_policy_compat(&other).unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("invalid {field} = {new}")) && e.contains(&format!("{field} = {old}")),
+                "{e}"
+            );
+        }
+        // Same kinds with other sizes pass this check (the tensors are compared on load).
+        let mut other = cfg.policy.clone();
+        other.hidden = vec![7];
+        c.check_policy_compat(&other).unwrap();
     }
 }

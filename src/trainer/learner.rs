@@ -228,7 +228,10 @@ mod tests {
     /// (nearly) every target within 30 updates.
     #[test]
     fn ppo_learns_the_point_mass() {
-        let cfg = toy_cfg();
+        let mut cfg = toy_cfg();
+        // A seed whose freshly initialised deterministic policy fails every evaluation episode
+        // (with the config's seed 7 it already succeeds, so "learning" would not be shown).
+        cfg.seed = 1;
         let mut env = PointMassVec::new(&PointMassConfig::default(), 8, cfg.seed);
         let mut l = Learner::new(&cfg, 2, 1).unwrap();
         let before = eval_success(&l);

@@ -275,6 +275,7 @@ fn init_from(
     };
     let ck = Checkpoint::read(path)?;
     ck.check_dims(kind, learner.net.obs_dim(), learner.net.action_dim())?;
+    ck.check_policy_compat(&cfg.policy)?;
     ck.load_weights(&mut learner.net)?;
     if cfg.train.init_load == InitLoad::WeightsAndOptimizer {
         ck.load_adam(&learner.net, &mut learner.adam)?;
@@ -658,5 +659,18 @@ mod tests {
         let mut w = Learner::new(&fast, 2, 1).unwrap();
         init_from(&fast, &mut w, "point_mass", &mut Silent).unwrap();
         assert_eq!((w.adam.steps, w.net.params == expect.net.params), (0, true));
+        // Same tensor shapes but another activation: refused before any weight is copied.
+        let mut relu = fast.clone();
+        relu.policy.activation = match cfg.policy.activation {
+            crate::policy::Activation::Relu => crate::policy::Activation::Tanh,
+            _ => crate::policy::Activation::Relu,
+        };
+        let mut r = Learner::new(&relu, 2, 1).unwrap();
+        let before = r.net.params.clone();
+        let e = init_from(&relu, &mut r, "point_mass", &mut Silent)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("policy.activation"), "{e}");
+        assert_eq!(r.net.params, before);
     }
 }
