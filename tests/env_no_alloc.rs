@@ -1,6 +1,6 @@
 //! Stepping an environment — single or vectorised, resets and auto-resets included — does not
 //! touch the heap once the first episode has run: a counting global allocator proves it.
-//! (One test in this binary, so no other test allocates concurrently.)
+//! (No test harness in this binary, so no other thread allocates concurrently.)
 
 use flyonic::env::config::EnvConfig;
 use flyonic::env::{env_rng, EpisodeSummary, Quadrotor, Quadrotor3d, VecEnv, VecEnvironment, Vtol2d};
@@ -28,7 +28,6 @@ fn allocs() -> usize {
     ALLOCS.load(Ordering::SeqCst)
 }
 
-#[test]
 fn env_steps_and_resets_do_not_allocate() {
     // Single Quadrotor3d: slightly uneven thrust so episodes end (tumble, off path or time).
     let mut q = Quadrotor3d::new(&EnvConfig::quadrotor3d()).unwrap();
@@ -96,4 +95,11 @@ fn env_steps_and_resets_do_not_allocate() {
         assert!(total > 4, "{total} episodes");
     }
     let _ = std::marker::PhantomData::<PlanarTailsitter>;
+}
+
+/// Runs without libtest (`harness = false` in Cargo.toml): libtest's own thread allocates while
+/// a test runs (bookkeeping after spawning it), which a process-wide counter would see.
+fn main() {
+    env_steps_and_resets_do_not_allocate();
+    println!("env_steps_and_resets_do_not_allocate ... ok");
 }

@@ -23,7 +23,6 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-#[test]
 fn model_and_integrator_steps_do_not_allocate() {
     let cf = CrazyflieParams::crazyflie();
     let vt = VtolParams::eth_vtol();
@@ -42,4 +41,11 @@ fn model_and_integrator_steps_do_not_allocate() {
         }
     }
     assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0);
+}
+
+/// Runs without libtest (`harness = false` in Cargo.toml): libtest's own thread allocates while
+/// a test runs (bookkeeping after spawning it), which a process-wide counter would see.
+fn main() {
+    model_and_integrator_steps_do_not_allocate();
+    println!("model_and_integrator_steps_do_not_allocate ... ok");
 }
