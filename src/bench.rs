@@ -32,15 +32,22 @@ pub fn crazyflie_physics(steps: u64) -> Throughput {
     let start = RigidBodyState::at_rest(Vec3::zeros(), Mat3::identity());
     let mut s = start;
     let base = 37_288.0;
+    // Seven PWM patterns around hover, cycled step by step (no arithmetic in the timed loop).
+    let patterns: [[f64; 4]; 7] = std::array::from_fn(|j| {
+        let d = j as f64 * 50.0;
+        [base + d, base - d, base + 0.5 * d, base - 0.5 * d]
+    });
+    let (mut j, mut since_reset) = (0usize, 0u32);
     let t0 = Instant::now();
-    for i in 0..steps {
-        let d = (i % 7) as f64 * 50.0;
-        let pwm = [base + d, base - d, base + 0.5 * d, base - 0.5 * d];
-        let w = crazyflie_model(black_box(&pwm), &p.thrust);
+    for _ in 0..steps {
+        j = if j == 6 { 0 } else { j + 1 };
+        let w = crazyflie_model(black_box(&patterns[j]), &p.thrust);
         s = rigid_body_simple(&w, &s, 0.025, &p.body, &opt);
-        if i % 1000 == 999 {
+        since_reset += 1;
+        if since_reset == 1000 {
             black_box(&s);
             s = start;
+            since_reset = 0;
         }
     }
     black_box(&s);
