@@ -67,6 +67,22 @@ impl Quaternion {
             v: self.v / n,
         }
     }
+    /// Rotations.jl's `Matrix(q)` for a unit quaternion (spec §1):
+    /// `[ww+xx−yy−zz, 2(xy−wz), 2(xz+yw); 2(xy+wz), ww−xx+yy−zz, 2(yz−wx); 2(xz−yw), 2(yz+wx), ww−xx−yy+zz]`.
+    pub fn to_rotation_matrix(&self) -> Mat3 {
+        let (w, x, y, z) = (self.w, self.v.x, self.v.y, self.v.z);
+        Mat3::new(
+            w * w + x * x - y * y - z * z,
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + y * w),
+            2.0 * (x * y + w * z),
+            w * w - x * x + y * y - z * z,
+            2.0 * (y * z - w * x),
+            2.0 * (x * z - y * w),
+            2.0 * (y * z + w * x),
+            w * w - x * x - y * y + z * z,
+        )
+    }
     /// Time derivative of the attitude, `dquat(q, ω) = ½ q ⊗ (0, ω)` with ω in the body frame.
     pub fn dquat(&self, omega_b: &Vec3) -> Self {
         let p = *self * Quaternion::pure(*omega_b);

@@ -11,27 +11,11 @@ use flyonic::params::CrazyflieParams;
 use flyonic::rotation::{orthonormality_error, rot_x, rot_y, rot_z, Quaternion};
 use flyonic::{Mat3, Vec3};
 
-/// Spec §1: `Matrix(q)` of a unit quaternion (w, x, y, z).
-fn matrix_of(q: &Quaternion) -> Mat3 {
-    let (w, x, y, z) = (q.w, q.v.x, q.v.y, q.v.z);
-    Mat3::new(
-        w * w + x * x - y * y - z * z,
-        2.0 * (x * y - w * z),
-        2.0 * (x * z + y * w),
-        2.0 * (x * y + w * z),
-        w * w - x * x + y * y - z * z,
-        2.0 * (y * z - w * x),
-        2.0 * (x * z - y * w),
-        2.0 * (y * z + w * x),
-        w * w - x * x - y * y + z * z,
-    )
-}
-
 #[test]
 fn quaternion_rotation_matches_rotation_matrix() {
     let q = Quaternion::from_array([0.3, -0.5, 0.7, 0.2]).normalized();
     let v = Vec3::new(1.0, -2.0, 0.5);
-    let r = matrix_of(&q);
+    let r = q.to_rotation_matrix();
     assert_relative_eq!(q.rotate(&v), r * v, epsilon = 1e-14);
     assert_relative_eq!(q.inverse_rotate(&v), r.transpose() * v, epsilon = 1e-14);
     assert_relative_eq!(q.inverse_rotate(&q.rotate(&v)), v, epsilon = 1e-14);

@@ -285,27 +285,10 @@ fn unit_quaternion(rng: &mut ChaCha8Rng) -> [f64; 4] {
     ]
 }
 
-/// Rotations.jl `Matrix(q)` for q = [w, x, y, z], as rows:
-/// `[ww+xx−yy−zz, 2(xy−wz), 2(xz+yw); 2(xy+wz), ww−xx+yy−zz, 2(yz−wx); 2(xz−yw), 2(yz+wx), ww−xx−yy+zz]`.
+/// Rotations.jl `Matrix(q)` for q = [w, x, y, z], as rows.
 fn rotation_rows(q: &[f64; 4]) -> [[f64; 3]; 3] {
-    let [w, x, y, z] = *q;
-    [
-        [
-            w * w + x * x - y * y - z * z,
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + y * w),
-        ],
-        [
-            2.0 * (x * y + w * z),
-            w * w - x * x + y * y - z * z,
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (x * z - y * w),
-            2.0 * (y * z + w * x),
-            w * w - x * x - y * y + z * z,
-        ],
-    ]
+    let m = crate::rotation::Quaternion::from_array(*q).to_rotation_matrix();
+    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
 }
 
 #[cfg(test)]
