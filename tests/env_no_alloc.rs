@@ -5,28 +5,10 @@
 use flyonic::env::config::EnvConfig;
 use flyonic::env::{env_rng, EpisodeSummary, Quadrotor, Quadrotor3d, VecEnv, VecEnvironment, Vtol2d};
 use flyonic::env::{Environment, PlanarTailsitter};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+mod common;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocs() -> usize {
-    ALLOCS.load(Ordering::SeqCst)
-}
+static GLOBAL: common::Counting = common::Counting;
 
 fn env_steps_and_resets_do_not_allocate() {
     // Single Quadrotor3d: slightly uneven thrust so episodes end (tumble, off path or time).
@@ -46,16 +28,20 @@ fn env_steps_and_resets_do_not_allocate() {
         episodes
     };
     run(&mut q, &mut rng, 2000); // warm-up: the first episodes size every buffer
-    let before = allocs();
+    let before = common::allocs();
     let episodes = run(&mut q, &mut rng, 20_000);
-    assert_eq!(allocs() - before, 0, "single Quadrotor3d, {episodes} episodes");
+    assert_eq!(
+        common::allocs() - before,
+        0,
+        "single Quadrotor3d, {episodes} episodes"
+    );
     assert!(episodes > 5);
 
     // Single Vtol2d.
     let mut v = Vtol2d::new(&EnvConfig::vtol2d()).unwrap();
     v.reset(&mut rng).unwrap();
     for pass in 0..2 {
-        let before = allocs();
+        let before = common::allocs();
         for i in 0..5000 {
             let s = v.step(&[0.74 + 0.01 * (i % 3) as f64, 0.73]).unwrap();
             if s.done() {
@@ -63,7 +49,7 @@ fn env_steps_and_resets_do_not_allocate() {
             }
         }
         if pass == 1 {
-            assert_eq!(allocs() - before, 0, "single Vtol2d");
+            assert_eq!(common::allocs() - before, 0, "single Vtol2d");
         }
     }
 
@@ -78,7 +64,7 @@ fn env_steps_and_resets_do_not_allocate() {
         venv.reset_all(&mut obs);
         let mut total = 0;
         for pass in 0..2 {
-            let before = allocs();
+            let before = common::allocs();
             for i in 0..3000 {
                 for (k, a) in actions.iter_mut().enumerate() {
                     *a = 1.69 + 0.02 * ((i + k) % 7) as f64 - 0.06;
@@ -89,7 +75,7 @@ fn env_steps_and_resets_do_not_allocate() {
                 finished.clear();
             }
             if pass == 1 {
-                assert_eq!(allocs() - before, 0, "VecEnv with {threads} thread(s)");
+                assert_eq!(common::allocs() - before, 0, "VecEnv with {threads} thread(s)");
             }
         }
         assert!(total > 4, "{total} episodes");

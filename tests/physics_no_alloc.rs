@@ -4,31 +4,17 @@ use flyonic::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
 use flyonic::model::{crazyflie_model, vtol_model};
 use flyonic::params::{CrazyflieParams, VtolParams};
 use flyonic::{Mat3, Vec3};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+mod common;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::Counting = common::Counting;
 
 fn model_and_integrator_steps_do_not_allocate() {
     let cf = CrazyflieParams::crazyflie();
     let vt = VtolParams::eth_vtol();
     let opt = SimpleOptions::default();
     let mut s = RigidBodyState::at_rest(Vec3::zeros(), Mat3::identity());
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = common::allocs();
     for i in 0..10_000 {
         let p = 30_000.0 + (i % 13) as f64 * 100.0;
         let w = crazyflie_model(&[p, p + 10.0, p - 10.0, p], &cf.thrust);
@@ -40,7 +26,7 @@ fn model_and_integrator_steps_do_not_allocate() {
             s = RigidBodyState::at_rest(Vec3::zeros(), Mat3::identity());
         }
     }
-    assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0);
+    assert_eq!(common::allocs() - before, 0);
 }
 
 /// Runs without libtest (`harness = false` in Cargo.toml): libtest's own thread allocates while

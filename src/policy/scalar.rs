@@ -280,97 +280,67 @@ mod avx2 {
     }
 }
 
+/// Element strides (row, column) of one GEMM operand.
+type Strides = (usize, usize);
+
+/// `C[m×n] ← op(A)[m×k] · op(B)[k×n] + β·C` for row-major `C`, with `op(A)` and `op(B)` read
+/// through the given strides. Both inputs hold `m·k` and `k·n` elements whatever the layout.
+fn gemm_strided<T: Real>(
+    name: &str,
+    (m, k, n): (usize, usize, usize),
+    (a, sa): (&[T], Strides),
+    (b, sb): (&[T], Strides),
+    beta: T,
+    c: &mut [T],
+) {
+    assert!(
+        a.len() >= m * k && b.len() >= k * n && c.len() >= m * n,
+        "{name}: slice too short"
+    );
+    if m == 0 || n == 0 {
+        return;
+    }
+    // SAFETY: lengths checked above; `c` is a unique borrow so it aliases neither input.
+    unsafe {
+        T::gemm_raw(
+            m,
+            k,
+            n,
+            T::one(),
+            a.as_ptr(),
+            sa.0 as isize,
+            sa.1 as isize,
+            b.as_ptr(),
+            sb.0 as isize,
+            sb.1 as isize,
+            beta,
+            c.as_mut_ptr(),
+            n as isize,
+            1,
+        )
+    }
+}
+
 /// `C[m×n] ← A[m×k] · B[n×k]ᵀ + β·C` (a dense layer's forward pass `Y = X·Wᵀ`).
 pub fn gemm_abt<T: Real>(m: usize, k: usize, n: usize, a: &[T], b: &[T], beta: T, c: &mut [T]) {
     assert!(
         a.len() >= m * k && b.len() >= n * k && c.len() >= m * n,
         "gemm_abt: slice too short"
     );
-    if m == 0 || n == 0 {
+    if m != 0 && n != 0 && beta == T::one() && T::small_abt_acc(m, k, n, a, b, c) {
         return;
     }
-    if beta == T::one() && T::small_abt_acc(m, k, n, a, b, c) {
-        return;
-    }
-    // SAFETY: lengths checked above; `c` is a unique borrow so it aliases neither input.
-    unsafe {
-        T::gemm_raw(
-            m,
-            k,
-            n,
-            T::one(),
-            a.as_ptr(),
-            k as isize,
-            1,
-            b.as_ptr(),
-            1,
-            k as isize,
-            beta,
-            c.as_mut_ptr(),
-            n as isize,
-            1,
-        )
-    }
+    gemm_strided("gemm_abt", (m, k, n), (a, (k, 1)), (b, (1, k)), beta, c)
 }
 
 /// `C[m×n] ← A[k×m]ᵀ · B[k×n] + β·C` (a weight gradient `dW = dZᵀ·X`).
 pub fn gemm_atb<T: Real>(m: usize, k: usize, n: usize, a: &[T], b: &[T], beta: T, c: &mut [T]) {
-    assert!(
-        a.len() >= k * m && b.len() >= k * n && c.len() >= m * n,
-        "gemm_atb: slice too short"
-    );
-    if m == 0 || n == 0 {
-        return;
-    }
-    // SAFETY: lengths checked above; `c` is a unique borrow so it aliases neither input.
-    unsafe {
-        T::gemm_raw(
-            m,
-            k,
-            n,
-            T::one(),
-            a.as_ptr(),
-            1,
-            m as isize,
-            b.as_ptr(),
-            n as isize,
-            1,
-            beta,
-            c.as_mut_ptr(),
-            n as isize,
-            1,
-        )
-    }
+    gemm_strided("gemm_atb", (m, k, n), (a, (1, m)), (b, (n, 1)), beta, c)
 }
 
 /// `C[m×n] ← A[m×k] · B[k×n] + β·C` (an input gradient `dX = dZ·W`).
 pub fn gemm_ab<T: Real>(m: usize, k: usize, n: usize, a: &[T], b: &[T], beta: T, c: &mut [T]) {
-    assert!(
-        a.len() >= m * k && b.len() >= k * n && c.len() >= m * n,
-        "gemm_ab: slice too short"
-    );
-    if m == 0 || n == 0 {
-        return;
-    }
-    // SAFETY: lengths checked above; `c` is a unique borrow so it aliases neither input.
-    unsafe {
-        T::gemm_raw(
-            m,
-            k,
-            n,
-            T::one(),
-            a.as_ptr(),
-            k as isize,
-            1,
-            b.as_ptr(),
-            n as isize,
-            1,
-            beta,
-            c.as_mut_ptr(),
-            n as isize,
-            1,
-        )
-    }
+    gemm_strided("gemm_ab", (m, k, n), (a, (k, 1)), (b, (n, 1)), beta, c)
 }
 
 #[cfg(test)]
