@@ -336,3 +336,55 @@ fn the_documented_config_example_parses() {
         .collect();
     EnvConfig::from_toml_str(&block, "src/env/config.rs").unwrap();
 }
+
+/// `crash_penalty` (shaping, off by default) is paid once, in the failing step only: a free fall
+/// from rest with zero thrust ends `crashed` below z = −1; the same fall with the penalty 7 has the
+/// same rewards except the last, which is 7 lower. A time-limit end pays nothing.
+#[test]
+fn crash_penalty_is_paid_once_and_only_for_failures() {
+    let rewards = |cfg: &EnvConfig, course: &[Vec3], steps: usize| {
+        let mut env = Quadrotor3d::new(cfg).unwrap();
+        env.reset_with_waypoints(course).unwrap();
+        let mut out = Vec::new();
+        for _ in 0..steps {
+            let s = env.step(&[0.0; 4]).unwrap();
+            out.push((s.reward, s.info.end));
+            if s.done() {
+                break;
+            }
+        }
+        out
+    };
+    let plain = EnvConfig::quadrotor3d();
+    let penalised = EnvConfig {
+        crash_penalty: 7.0,
+        ..EnvConfig::quadrotor3d()
+    };
+    let course = straight_up(4, 1.0);
+    let (a, b) = (rewards(&plain, &course, 1000), rewards(&penalised, &course, 1000));
+    assert_eq!(a.len(), b.len());
+    assert_eq!(a.last().unwrap().1, Some(EndReason::Crashed));
+    for (k, ((ra, _), (rb, _))) in a.iter().zip(&b).enumerate() {
+        let want = if k + 1 == a.len() { ra - 7.0 } else { *ra };
+        assert_eq!(*rb, want, "step {}", k + 1);
+    }
+    // Gravity off, zero thrust: the drone drifts up by the idle thrust and times out at step 480.
+    let weightless = |p: f64| EnvConfig {
+        gravity: [0.0; 3],
+        crash_penalty: p,
+        ..EnvConfig::quadrotor3d()
+    };
+    let far = straight_up(4, 100.0);
+    let (a, b) = (
+        rewards(&weightless(0.0), &far, 1000),
+        rewards(&weightless(7.0), &far, 1000),
+    );
+    assert_eq!(a.last().unwrap().1, Some(EndReason::TimeLimit));
+    assert_eq!(a, b);
+    let bad = EnvConfig {
+        crash_penalty: -1.0,
+        ..EnvConfig::quadrotor3d()
+    };
+    let e = err(Quadrotor3d::new(&bad));
+    assert!(e.contains("crash_penalty") && e.contains(">= 0"), "{e}");
+}

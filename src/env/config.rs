@@ -13,6 +13,7 @@
 //! time_limit_per_waypoint = 3.0
 //! dt = 0.025
 //! next_next_after_last = "keep"  # keep | zero (observation 19–21 / 10–11 after the last waypoint)
+//! crash_penalty = 0.0          # shaping, off by default: paid once when an episode ends by a failure
 //!
 //! [fast]                       # the phase constants of §6.6
 //! v_max = 30.0
@@ -459,6 +460,10 @@ pub struct EnvConfig {
     pub next_next_after_last: NextNextAfterLast,
     /// Improvement, off by default: project R back onto SO(3) after each step.
     pub orthonormalize: bool,
+    /// Reward shaping, off by default (0; the original has no such term): subtracted once from the
+    /// reward of the step that ends an episode by a failure (`body_rate`, `speed`, `crashed`,
+    /// `off_path`, `non_finite`), never for success or the time limit. `≥ 0`.
+    pub crash_penalty: f64,
 }
 
 impl EnvConfig {
@@ -486,6 +491,7 @@ impl EnvConfig {
             },
             next_next_after_last: NextNextAfterLast::Keep,
             orthonormalize: false,
+            crash_penalty: 0.0,
         }
     }
 
@@ -610,6 +616,13 @@ impl EnvConfig {
         positive_finite("off_path_limit", self.off_path_limit)?;
         positive_finite("time_limit_per_waypoint", self.time_limit_per_waypoint)?;
         positive_finite("dt", self.dt)?;
+        if !(self.crash_penalty.is_finite() && self.crash_penalty >= 0.0) {
+            return Err(Error::invalid(
+                "crash_penalty",
+                self.crash_penalty,
+                "must be finite and >= 0",
+            ));
+        }
         if !(2..=100_000).contains(&self.num_waypoints) {
             return Err(Error::invalid(
                 "num_waypoints",

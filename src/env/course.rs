@@ -2,9 +2,10 @@
 //! the projection/progress of spec §5.1–§5.2, with everything that does not depend on the position
 //! precomputed at reset so that a step allocates nothing.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::path::check_waypoints;
 use crate::Vec3;
+use serde::{Deserialize, Serialize};
 
 /// Waypoints (N targets including the start point, plus the dummy last point) and the episode's
 /// progress bookkeeping. Indices are 0-based: `next_target() = current_point − 1` of the original.
@@ -48,6 +49,20 @@ impl Segment {
     }
 }
 
+/// What a saved episode keeps of its course (for an exact `flyonic train --resume`): the N + 1
+/// points and the current target. The reached flags are not stored: targets are reached strictly
+/// in order, one per step, so `reached[k] = (k < next)` and `reached_count = next` always hold.
+/// Everything else of a [`Course`] is recomputed from the points by the same arithmetic as at
+/// reset, so it is bit-identical.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CourseState {
+    /// The N + 1 points `[x, y, z]` (finite, consecutive ones distinct).
+    pub points: Vec<[f64; 3]>,
+    /// Index of the current target, `1..=N`.
+    pub next: usize,
+}
+
 /// The closest point of the course polyline (dummy segment included) to a position.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Projection {
@@ -85,6 +100,39 @@ impl Course {
         self.n_targets = n_targets;
         self.precompute();
         self.restart();
+        Ok(())
+    }
+
+    /// The saved form of this course, or `None` before the first [`Course::load`].
+    pub fn save_state(&self) -> Option<CourseState> {
+        if self.points.is_empty() {
+            return None;
+        }
+        Some(CourseState {
+            points: self.points.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            next: self.next,
+        })
+    }
+
+    /// Restore a state from [`Course::save_state`]: the points are checked and loaded as by
+    /// [`Course::load`] (N = `points.len() − 1`), then targets `0..next` are marked reached.
+    /// On error (`field` names the input) the course is unchanged.
+    pub fn load_state(&mut self, s: &CourseState, field: &str) -> Result<()> {
+        let n = s.points.len().saturating_sub(1);
+        if !(1..=n).contains(&s.next) {
+            return Err(Error::invalid(
+                format!("{field}.next"),
+                s.next,
+                format!("must be in 1..={n} (the course has N = {n} targets)"),
+            ));
+        }
+        let points: Vec<Vec3> = s.points.iter().map(|p| Vec3::from(*p)).collect();
+        self.load(n, &points, &format!("{field}.points"))?;
+        self.next = s.next;
+        for (k, r) in self.reached.iter_mut().enumerate() {
+            *r = k < s.next;
+        }
+        self.reached_count = s.next;
         Ok(())
     }
 
@@ -282,6 +330,39 @@ mod tests {
         assert_eq!(p.point, Vec3::new(1.0, 0.0, 0.0));
         assert_eq!(p.distance, 2f64.sqrt());
         assert_eq!(c.progress(&p), 1.0);
+    }
+
+    #[test]
+    fn saved_state_restores_points_target_and_flags() {
+        let pts = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.1, 0.0, 1.0),
+            Vec3::new(0.3, 0.7, 1.2),
+            Vec3::new(0.0, 0.0, 5.0),
+        ];
+        let mut c = Course::default();
+        assert!(c.save_state().is_none());
+        c.load(3, &pts, "w").unwrap();
+        assert!(c.check_arrival(&Vec3::new(0.1, 0.0, 1.05), 0.5).is_some());
+        let s = c.save_state().unwrap();
+        assert_eq!(s.next, 2);
+        let mut d = Course::default();
+        d.load_state(&s, "course").unwrap();
+        assert_eq!(d.points(), c.points());
+        assert_eq!((d.next_target(), d.reached_count()), (2, 2));
+        assert_eq!(d.reached(), &[true, true, false]);
+        assert_eq!(d.norm_way(), c.norm_way());
+        let x = Vec3::new(0.2, 0.3, 1.1);
+        assert_eq!(d.progress(&d.project(&x)), c.progress(&c.project(&x)));
+        // next out of range and degenerate points are refused, naming the field; d is unchanged.
+        let bad = CourseState { next: 4, ..s.clone() };
+        let e = d.load_state(&bad, "course").unwrap_err().to_string();
+        assert!(e.contains("course.next") && e.contains("1..=3"), "{e}");
+        let mut dup = s.clone();
+        dup.points[2] = dup.points[1];
+        let e = d.load_state(&dup, "course").unwrap_err().to_string();
+        assert!(e.contains("course.points"), "{e}");
+        assert_eq!((d.next_target(), d.points()), (2, c.points()));
     }
 
     #[test]

@@ -48,6 +48,14 @@ impl EndReason {
     }
 }
 
+impl EndReason {
+    /// A failure (`body_rate`, `speed`, `crashed`, `off_path`, `non_finite`, `invalid_action`):
+    /// neither success nor the time limit. The env's optional `crash_penalty` is paid for these.
+    pub fn is_failure(self) -> bool {
+        !matches!(self, EndReason::Success | EndReason::TimeLimit)
+    }
+}
+
 impl std::fmt::Display for EndReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())

@@ -8,14 +8,19 @@
 //! is run by the caller (each chunk runs exactly once per step, whoever runs it).
 //! A step of one env costs ~0.1 µs, so threads pay off only for many envs per thread; see
 //! [`MIN_ENVS_PER_THREAD`] and `docs/performance.md`.
+//!
+//! [`VecEnvironment::save_state`] saves, for every env in index order (whichever thread holds
+//! it), its RNG stream and its episode in progress ([`WaypointEnv`]'s saved episode), so that
+//! `flyonic train --resume` continues bit for bit, with any thread count.
 
 use super::config::EnvConfig;
 use super::termination::EndReason;
 use super::vector::{EpisodeSummary, VecEnvironment};
-use super::waypoint_env::{Vehicle, WaypointEnv};
+use super::waypoint_env::{EpisodeState, Vehicle, WaypointEnv};
 use crate::error::{Error, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
@@ -89,6 +94,29 @@ fn reset_slot<V: Vehicle>(slot: &mut Slot<V>) -> &[f64] {
     slot.env
         .reset_from(&mut slot.rng)
         .expect("reset of a validated environment config cannot fail")
+}
+
+/// Tag and version of a saved [`VecEnv`] state.
+const STATE_FORMAT: &str = "flyonic-vec-env";
+const STATE_VERSION: u32 = 1;
+
+/// The saved state of a [`VecEnv`] (JSON, in the checkpoint's metadata).
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SavedVecEnv {
+    format: String,
+    version: u32,
+    /// Env kind (`quadrotor3d`, `vtol2d`, `office`).
+    env: String,
+    envs: Vec<SavedSlot>,
+}
+
+/// One env of a [`SavedVecEnv`]: its RNG stream (position included) and its episode.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SavedSlot {
+    rng: ChaCha8Rng,
+    episode: EpisodeState,
 }
 
 /// The envs of a worker thread with their own input/output buffers.
@@ -303,6 +331,17 @@ impl<V: Vehicle> VecEnv<V> {
         self.workers.len() + 1
     }
 
+    /// The env kind's name (every env has the same config).
+    fn kind_name(&self) -> &'static str {
+        use super::api::Environment;
+        self.local.slots[0].env.config().env.name()
+    }
+
+    /// The worker chunks, locked (they are idle between commands).
+    fn lock_chunks(&self) -> Vec<MutexGuard<'_, Chunk<V>>> {
+        self.workers.iter().map(|w| lock(&w.chunk)).collect()
+    }
+
     /// Hand `cmd` to the workers (their inputs are in place); returns its epoch.
     fn signal(&self, cmd: u64) -> u64 {
         let sh = &self.shared;
@@ -441,6 +480,75 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
 
     fn drain_finished(&mut self, out: &mut Vec<EpisodeSummary>) {
         out.append(&mut self.finished);
+    }
+
+    /// Every env's RNG stream and episode in progress, in env order (independent of the thread
+    /// count). Summaries not yet drained are not part of it.
+    fn save_state(&self) -> Option<serde_json::Value> {
+        let chunks = self.lock_chunks();
+        let envs = self
+            .local
+            .slots
+            .iter()
+            .chain(chunks.iter().flat_map(|c| c.envs.slots.iter()))
+            .map(|s| SavedSlot {
+                rng: s.rng.clone(),
+                episode: s.env.save_episode(),
+            })
+            .collect();
+        let saved = SavedVecEnv {
+            format: STATE_FORMAT.into(),
+            version: STATE_VERSION,
+            env: self.kind_name().into(),
+            envs,
+        };
+        serde_json::to_value(&saved).ok()
+    }
+
+    /// Restore a state from [`VecEnvironment::save_state`] of a `VecEnv` of the same config and
+    /// env count (the thread count may differ). Every env is checked before any is changed, so on
+    /// error (naming what mismatched) the envs are as before.
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<()> {
+        let saved = SavedVecEnv::deserialize(state)
+            .map_err(|e| Error::Other(format!("the saved flight environment state does not parse: {e}")))?;
+        if saved.format != STATE_FORMAT || saved.version != STATE_VERSION {
+            return Err(Error::invalid(
+                "env_state.format",
+                format!("{} v{}", saved.format, saved.version),
+                format!("this build reads {STATE_FORMAT} v{STATE_VERSION}"),
+            ));
+        }
+        let kind = self.kind_name();
+        if saved.env != kind {
+            return Err(Error::invalid(
+                "env_state.env",
+                format!("\"{}\"", saved.env),
+                format!("this run trains env = \"{kind}\" (a state of another environment)"),
+            ));
+        }
+        if saved.envs.len() != self.n {
+            return Err(Error::invalid(
+                "env_state.envs",
+                format!("{} envs", saved.envs.len()),
+                format!("this vectorised env has {} envs", self.n),
+            ));
+        }
+        let mut chunks: Vec<_> = self.workers.iter().map(|w| lock(&w.chunk)).collect();
+        let slots = self
+            .local
+            .slots
+            .iter_mut()
+            .chain(chunks.iter_mut().flat_map(|c| c.envs.slots.iter_mut()));
+        let mut restored = Vec::with_capacity(self.n);
+        for (i, (slot, s)) in slots.zip(saved.envs).enumerate() {
+            let mut env = slot.env.clone();
+            env.load_episode(&s.episode, &format!("env_state.envs[{i}].episode"))?;
+            restored.push((slot, Slot { env, rng: s.rng }));
+        }
+        for (slot, new) in restored {
+            *slot = new;
+        }
+        Ok(())
     }
 }
 

@@ -2,6 +2,7 @@
 
 mod quaternion;
 mod simple;
+mod sincos;
 
 pub use quaternion::{rigid_body_quaternion, QuaternionOptions, QuaternionState};
 pub use simple::{rigid_body_simple, RigidBodyState, SimpleOptions};

@@ -103,8 +103,8 @@ pub fn rigid_body_simple(
     let mut r_w1 = if n == 0.0 {
         s.r_w
     } else {
-        // musl's sin/cos (the `libm` crate) inline into the step; glibc's `sincos` is a call.
-        let (sin_n, cos_n) = libm::sincos(n);
+        // `libm::sincos` (musl/msun), with its kernels inlined for n ≤ π/4 (see `sincos.rs`).
+        let (sin_n, cos_n) = super::sincos::sincos(n);
         rodrigues(&big_omega_w, sin_n / n, (1.0 - cos_n) / (n * n)) * s.r_w
     };
     if opt.orthonormalize {

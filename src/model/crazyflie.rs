@@ -14,7 +14,7 @@ pub fn crazyflie_model(pwm: &[f64; 4], k: &ThrustCoefficients) -> Wrench {
     let mut thrust = [0.0; 4];
     let mut torque = [0.0; 4];
     for i in 0..4 {
-        let p = pwm[i].min(k.pwm_max).max(0.0);
+        let p = super::clamp(pwm[i], 0.0, k.pwm_max);
         thrust[i] = k.a * (p * p) + k.b * p + k.c;
         torque[i] = k.torque_per_thrust * thrust[i] + k.d;
     }

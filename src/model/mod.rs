@@ -16,6 +16,21 @@ pub use wind::add_wind;
 
 use crate::Vec3;
 
+/// Julia's `max(lo, min(x, hi))` (the original's actuator limits), with Julia's NaN semantics: a
+/// NaN `x` stays NaN (Rust's `f64::min`/`max` would return a bound and hide it). Written as the two
+/// selects `x > hi ? hi : x` and `x < lo ? lo : x`, which compile to one `minsd` and one `maxsd`.
+/// Only a zero bound with a `−0` input differs from Julia (`−0` is kept where Julia returns `+0`);
+/// the models use the clamped value in products and sums where the two give the same result.
+#[inline(always)]
+pub(crate) fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    let m = if x > hi { hi } else { x };
+    if m < lo {
+        lo
+    } else {
+        m
+    }
+}
+
 /// Torque `τ_B` \[N·m\] and force `F_B` \[N\] acting on the body, both in the body frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Wrench {

@@ -31,8 +31,8 @@ impl Airflow {
 /// Actuator limits: `f = max(f_min, min(f, f_max))` for both rotors, `δ = max(δ_min, min(δ, δ_max))`
 /// for both flaps.
 pub fn clamp_actuators(actions: &[f64; 4], p: &VtolParams) -> [f64; 4] {
-    let f = |x: f64| x.min(p.f_max).max(p.f_min);
-    let d = |x: f64| x.min(p.delta_max).max(p.delta_min);
+    let f = |x: f64| super::clamp(x, p.f_min, p.f_max);
+    let d = |x: f64| super::clamp(x, p.delta_min, p.delta_max);
     [f(actions[0]), f(actions[1]), d(actions[2]), d(actions[3])]
 }
 

@@ -97,7 +97,25 @@ pub struct TrainSummary {
 struct RunState {
     episodes: EpisodeAccumulator,
     last_eval_step: Option<u64>,
+    /// NaN entries (no successful episode) are `null` in JSON.
+    #[serde(with = "nan_as_null")]
     last_eval: Option<[f64; 7]>,
+}
+
+/// JSON has no NaN (serde_json writes it as `null` and then cannot read it back as an f64):
+/// non-finite metrics are written as `null` and read back as NaN, so a run state whose last
+/// evaluation had no success (NaN velocity and completion times) survives a checkpoint.
+mod nan_as_null {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &Option<[f64; 7]>, s: S) -> Result<S::Ok, S::Error> {
+        v.map(|a| a.map(|x| x.is_finite().then_some(x))).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 7]>, D::Error> {
+        let v = Option::<[Option<f64>; 7]>::deserialize(d)?;
+        Ok(v.map(|a| a.map(|x| x.unwrap_or(f64::NAN))))
+    }
 }
 
 fn metrics_to_array(m: &EvalMetrics) -> [f64; 7] {
@@ -370,7 +388,16 @@ pub fn train(
             ));
             learner.buffer.clear();
         }
-        state = serde_json::from_value::<RunState>(ck.meta.run.clone()).unwrap_or_default();
+        state = match serde_json::from_value::<RunState>(ck.meta.run.clone()) {
+            Ok(s) => s,
+            Err(e) => {
+                observer.on_message(&format!(
+                    "the checkpoint's run bookkeeping does not parse ({e}); the episode statistics of the \
+                     next train.csv row start from zero"
+                ));
+                RunState::default()
+            }
+        };
         train_csv = CsvLog::resume(&out.join("train.csv"), TRAIN_HEADER, learner.step)?;
         eval_csv = CsvLog::resume(&out.join("eval.csv"), EVAL_HEADER, learner.step)?;
         observer.on_message(&format!("resumed {} at step {}", out.display(), learner.step));
@@ -566,6 +593,32 @@ mod tests {
         let wa = Checkpoint::read(&a.join("checkpoint.safetensors")).unwrap();
         let wc = Checkpoint::read(&c.join("checkpoint.safetensors")).unwrap();
         assert_eq!(wa.policy().unwrap().net.params, wc.policy().unwrap().net.params);
+    }
+
+    /// An evaluation without successes has NaN metrics; the run state still goes through JSON
+    /// (the checkpoint's metadata) and back, and so do the episode statistics next to it.
+    #[test]
+    fn run_state_with_nan_metrics_round_trips() {
+        let st = RunState {
+            episodes: EpisodeAccumulator {
+                count: 3,
+                return_sum: -1.25,
+                length_sum: 40.0,
+                successes: 0,
+            },
+            last_eval_step: Some(80),
+            last_eval: Some([4.0, 0.0, f64::NAN, f64::NAN, f64::NAN, -17.5, 12.25]),
+        };
+        let text = serde_json::to_string(&serde_json::to_value(&st).unwrap()).unwrap();
+        let back: RunState = serde_json::from_value(serde_json::from_str(&text).unwrap()).unwrap();
+        assert_eq!((back.episodes, back.last_eval_step), (st.episodes, Some(80)));
+        let (a, b) = (back.last_eval.unwrap(), st.last_eval.unwrap());
+        for (x, y) in a.iter().zip(&b) {
+            assert!(x == y || (x.is_nan() && y.is_nan()), "{a:?} vs {b:?}");
+        }
+        let none: RunState =
+            serde_json::from_str(&serde_json::to_string(&RunState::default()).unwrap()).unwrap();
+        assert!(none.last_eval.is_none());
     }
 
     #[test]
