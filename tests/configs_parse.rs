@@ -1,0 +1,22 @@
+//! Every shipped training config in `configs/` parses and validates (unknown keys, wrong types and
+//! out-of-range values would be errors), and the environment it names can be built.
+
+use flyonic::trainer::config::TrainConfig;
+use std::path::Path;
+
+#[test]
+fn every_shipped_config_parses_and_validates() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let cfg = TrainConfig::from_toml_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        cfg.validate()
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        n += 1;
+    }
+    assert!(n >= 8, "expected the shipped configs, found {n}");
+}
