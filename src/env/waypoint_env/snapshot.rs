@@ -1,0 +1,411 @@
+//! Saving and restoring the episode in progress of a [`WaypointEnv`], for an exact
+//! `flyonic train --resume` (see `docs/training.md`). Not for the step path: it allocates.
+
+use super::{Status, Vehicle, WaypointEnv};
+use crate::env::course::{Course, CourseState, Projection};
+use crate::error::{Error, Result};
+use crate::integrate::RigidBodyState;
+use crate::{Mat3, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// An f64 that goes through JSON bit for bit: a finite value is a plain number (serde_json's
+/// `float_roundtrip` parses it back exactly, `-0.0` included), NaN and ±∞, which JSON cannot
+/// hold, are the strings `"NaN"`, `"inf"`, `"-inf"` (a NaN's payload is not kept; nothing reads it).
+#[derive(Debug, Clone, Copy)]
+struct Num(f64);
+
+impl Serialize for Num {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self.0 {
+            v if v.is_finite() => s.serialize_f64(v),
+            v if v.is_nan() => s.serialize_str("NaN"),
+            v if v > 0.0 => s.serialize_str("inf"),
+            _ => s.serialize_str("-inf"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Num {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Visit;
+        impl serde::de::Visitor<'_> for Visit {
+            type Value = Num;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number or one of \"NaN\", \"inf\", \"-inf\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<Num, E> {
+                Ok(Num(v))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<Num, E> {
+                Ok(Num(v as f64))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<Num, E> {
+                Ok(Num(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<Num, E> {
+                match v {
+                    "NaN" => Ok(Num(f64::NAN)),
+                    "inf" => Ok(Num(f64::INFINITY)),
+                    "-inf" => Ok(Num(f64::NEG_INFINITY)),
+                    _ => Err(E::invalid_value(serde::de::Unexpected::Str(v), &self)),
+                }
+            }
+        }
+        d.deserialize_any(Visit)
+    }
+}
+
+fn nums3(v: &Vec3) -> [Num; 3] {
+    [Num(v.x), Num(v.y), Num(v.z)]
+}
+
+fn vec3(v: &[Num; 3]) -> Vec3 {
+    Vec3::new(v[0].0, v[1].0, v[2].0)
+}
+
+/// A [`RigidBodyState`], `r_w` row by row.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BodyState {
+    x_w: [Num; 3],
+    v_b: [Num; 3],
+    r_w: [[Num; 3]; 3],
+    omega_b: [Num; 3],
+    t: Num,
+}
+
+impl From<&RigidBodyState> for BodyState {
+    fn from(s: &RigidBodyState) -> Self {
+        let row = |i: usize| [Num(s.r_w[(i, 0)]), Num(s.r_w[(i, 1)]), Num(s.r_w[(i, 2)])];
+        BodyState {
+            x_w: nums3(&s.x_w),
+            v_b: nums3(&s.v_b),
+            r_w: [row(0), row(1), row(2)],
+            omega_b: nums3(&s.omega_b),
+            t: Num(s.t),
+        }
+    }
+}
+
+impl From<&BodyState> for RigidBodyState {
+    fn from(s: &BodyState) -> Self {
+        let r = &s.r_w;
+        RigidBodyState {
+            x_w: vec3(&s.x_w),
+            v_b: vec3(&s.v_b),
+            r_w: Mat3::new(
+                r[0][0].0, r[0][1].0, r[0][2].0, r[1][0].0, r[1][1].0, r[1][2].0, r[2][0].0, r[2][1].0,
+                r[2][2].0,
+            ),
+            omega_b: vec3(&s.omega_b),
+            t: s.t.0,
+        }
+    }
+}
+
+/// The saved form of a [`Projection`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProjectionState {
+    segment: usize,
+    point: [Num; 3],
+    distance: Num,
+}
+
+/// One episode in progress of a [`WaypointEnv`]: everything a step or reset reads or writes that
+/// is not fixed by the config (the config, the vehicle and the start state are rebuilt from the
+/// run's config; `env`, the lengths and `num_waypoints` identify the config they came from, so a
+/// state of another environment is refused). Both state buffers are kept, so the restored env
+/// continues bit for bit. The time limit of the episode is recomputed from the course.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct EpisodeState {
+    env: String,
+    obs_dim: usize,
+    action_dim: usize,
+    num_waypoints: usize,
+    status: Status,
+    states: [BodyState; 2],
+    cur: usize,
+    /// `None` before the first reset.
+    course: Option<CourseState>,
+    progress: Num,
+    progress_prev: Num,
+    projection: ProjectionState,
+    reached_in_step: bool,
+    speed: Num,
+    obs: Vec<Num>,
+    steps: usize,
+    episode_return: Num,
+}
+
+impl<V: Vehicle> WaypointEnv<V> {
+    /// The episode in progress, for an exact resume (see [`EpisodeState`]). Not for the step
+    /// path: it allocates.
+    pub(crate) fn save_episode(&self) -> EpisodeState {
+        EpisodeState {
+            env: self.cfg.env.name().into(),
+            obs_dim: V::OBS_DIM,
+            action_dim: V::ACTION_DIM,
+            num_waypoints: self.cfg.num_waypoints,
+            status: self.status,
+            states: [(&self.states[0]).into(), (&self.states[1]).into()],
+            cur: self.cur,
+            course: self.course.save_state(),
+            progress: Num(self.progress),
+            progress_prev: Num(self.progress_prev),
+            projection: ProjectionState {
+                segment: self.projection.segment,
+                point: nums3(&self.projection.point),
+                distance: Num(self.projection.distance),
+            },
+            reached_in_step: self.reached_in_step,
+            speed: Num(self.speed),
+            obs: self.obs.iter().map(|&v| Num(v)).collect(),
+            steps: self.steps,
+            episode_return: Num(self.episode_return),
+        }
+    }
+
+    /// Continue the episode saved by [`WaypointEnv::save_episode`] of an env built from the same
+    /// config. Errors (naming `field` and what mismatched) on a state of another env kind,
+    /// observation/action length or waypoint count, and on an inconsistent state; the env is
+    /// unchanged then.
+    pub(crate) fn load_episode(&mut self, s: &EpisodeState, field: &str) -> Result<()> {
+        let kind = self.cfg.env.name();
+        if s.env != kind {
+            return Err(Error::invalid(
+                format!("{field}.env"),
+                format!("\"{}\"", s.env),
+                format!("this run trains env = \"{kind}\" (a state of another environment)"),
+            ));
+        }
+        for (name, saved, here) in [
+            ("obs_dim", s.obs_dim, V::OBS_DIM),
+            ("action_dim", s.action_dim, V::ACTION_DIM),
+            ("num_waypoints", s.num_waypoints, self.cfg.num_waypoints),
+            ("obs length", s.obs.len(), V::OBS_DIM),
+        ] {
+            if saved != here {
+                return Err(Error::invalid(
+                    format!("{field}.{name}"),
+                    saved,
+                    format!("this run's {kind} env has {here}"),
+                ));
+            }
+        }
+        if s.cur > 1 {
+            return Err(Error::invalid(format!("{field}.cur"), s.cur, "must be 0 or 1"));
+        }
+        let mut course = self.course.clone();
+        match (&s.course, s.status) {
+            (None, Status::NotStarted) => course = Course::default(),
+            (Some(c), Status::Running | Status::Ended(_)) => {
+                let f = format!("{field}.course");
+                if V::PLANAR {
+                    if let Some((i, p)) = c.points.iter().enumerate().find(|(_, p)| p[1] != 0.0) {
+                        return Err(Error::invalid(
+                            format!("{f}.points[{i}][1]"),
+                            p[1],
+                            "vtol2d flies in the x–z plane: every waypoint needs y = 0",
+                        ));
+                    }
+                }
+                course.load_state(c, &f)?;
+                if s.projection.segment >= course.n_targets() {
+                    return Err(Error::invalid(
+                        format!("{field}.projection.segment"),
+                        s.projection.segment,
+                        format!("must be below the {} segments of the course", course.n_targets()),
+                    ));
+                }
+            }
+            (c, st) => {
+                return Err(Error::invalid(
+                    format!("{field}.course"),
+                    if c.is_some() { "present" } else { "missing" },
+                    format!("an episode with status {st:?} needs a course exactly when it has started"),
+                ))
+            }
+        }
+        self.limits.time_limit = if course.n_targets() > 0 {
+            course.n_targets() as f64 * self.cfg.time_limit_per_waypoint
+        } else {
+            self.cfg.time_limit()
+        };
+        self.course = course;
+        self.status = s.status;
+        self.states = [(&s.states[0]).into(), (&s.states[1]).into()];
+        self.cur = s.cur;
+        self.progress = s.progress.0;
+        self.progress_prev = s.progress_prev.0;
+        self.projection = Projection {
+            segment: s.projection.segment,
+            point: vec3(&s.projection.point),
+            distance: s.projection.distance.0,
+        };
+        self.reached_in_step = s.reached_in_step;
+        self.speed = s.speed.0;
+        for (o, v) in self.obs.iter_mut().zip(&s.obs) {
+            *o = v.0;
+        }
+        self.steps = s.steps;
+        self.episode_return = s.episode_return.0;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::config::EnvConfig;
+    use crate::env::Environment;
+    use crate::env::{env_rng, Quadrotor3d, Vtol2d};
+
+    /// Through a JSON string and back, as in a checkpoint.
+    fn json_round_trip(s: &EpisodeState) -> EpisodeState {
+        let text = serde_json::to_string(s).unwrap();
+        serde_json::from_str(&text).unwrap()
+    }
+
+    #[test]
+    fn numbers_survive_json_bit_for_bit_nan_and_infinities_included() {
+        let v = [
+            0.1,
+            -0.0,
+            1.0 / 3.0,
+            5e-324,
+            f64::MAX,
+            -2.5e-310,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let nums: Vec<Num> = v.iter().map(|&x| Num(x)).collect();
+        let text = serde_json::to_string(&nums).unwrap();
+        let back: Vec<Num> = serde_json::from_str(&text).unwrap();
+        for (a, b) in v.iter().zip(&back) {
+            assert_eq!(a.to_bits(), b.0.to_bits(), "{a} through {text}");
+        }
+        let nan: Num = serde_json::from_str(&serde_json::to_string(&Num(f64::NAN)).unwrap()).unwrap();
+        assert!(nan.0.is_nan());
+        assert!(serde_json::from_str::<Num>("\"nan\"").is_err());
+        assert_eq!(serde_json::from_str::<Num>("3").unwrap().0, 3.0);
+    }
+
+    /// Near-hover thrust with a small imbalance per step, so episodes end after a while.
+    fn action(i: usize) -> [f64; 4] {
+        let d = (i % 5) as f64 * 0.01;
+        [1.70 + d, 1.70 - d, 1.71, 1.69]
+    }
+
+    #[test]
+    fn a_restored_episode_continues_bit_for_bit() {
+        let cfg = EnvConfig::quadrotor3d();
+        let mut a = Quadrotor3d::new(&cfg).unwrap();
+        let mut rng = env_rng(5, 0);
+        a.reset(&mut rng).unwrap();
+        for i in 0..30 {
+            a.step(&action(i)).unwrap();
+        }
+        let mut b = Quadrotor3d::new(&cfg).unwrap();
+        b.load_episode(&json_round_trip(&a.save_episode()), "ep").unwrap();
+        assert_eq!(a.obs(), b.obs());
+        assert_eq!(a.current_info(), b.current_info());
+        assert_eq!(a.course().reached(), b.course().reached());
+        let mut ended = false;
+        for i in 30..3000 {
+            let sa = a.step(&action(i)).map(|s| (s.obs.to_vec(), s.reward, s.info));
+            let sb = b.step(&action(i)).map(|s| (s.obs.to_vec(), s.reward, s.info));
+            match (sa, sb) {
+                (Ok(x), Ok(y)) => assert_eq!(x, y, "step {i}"),
+                (Err(x), Err(y)) => {
+                    assert_eq!(x.to_string(), y.to_string());
+                    ended = true;
+                    break;
+                }
+                (x, y) => panic!("step {i}: {x:?} vs {y:?}"),
+            }
+        }
+        assert!(ended, "the episode should end within 3000 steps");
+        // An ended episode restores as ended (stepping it is refused the same way).
+        let mut c = Quadrotor3d::new(&cfg).unwrap();
+        c.load_episode(&json_round_trip(&a.save_episode()), "ep").unwrap();
+        assert_eq!(c.current_info(), a.current_info());
+        assert!(c.step(&action(0)).is_err());
+        // Never reset: restores as not started.
+        let fresh = Quadrotor3d::new(&cfg).unwrap();
+        c.load_episode(&json_round_trip(&fresh.save_episode()), "ep")
+            .unwrap();
+        assert!(c.step(&action(0)).unwrap_err().to_string().contains("reset"));
+    }
+
+    #[test]
+    fn non_finite_values_are_saved_and_restored() {
+        // After a NonFinite end and the auto-reset, the stale second buffer holds the non-finite
+        // state; it is saved too (it is overwritten before being read, but saved all the same).
+        let cfg = EnvConfig::quadrotor3d();
+        let mut a = Quadrotor3d::new(&cfg).unwrap();
+        a.reset(&mut env_rng(1, 0)).unwrap();
+        a.states[1].x_w.x = f64::NAN;
+        a.states[1].v_b.y = f64::INFINITY;
+        a.states[1].omega_b.z = f64::NEG_INFINITY;
+        a.states[1].r_w[(2, 1)] = -0.0;
+        let mut b = Quadrotor3d::new(&cfg).unwrap();
+        b.load_episode(&json_round_trip(&a.save_episode()), "ep").unwrap();
+        let (x, y) = (&b.states[1], &a.states[1]);
+        assert!(x.x_w.x.is_nan());
+        assert_eq!((x.v_b.y, x.omega_b.z), (f64::INFINITY, f64::NEG_INFINITY));
+        assert_eq!(x.r_w[(2, 1)].to_bits(), (-0.0f64).to_bits());
+        assert_eq!((x.x_w.y, x.x_w.z, x.t), (y.x_w.y, y.x_w.z, y.t));
+        assert_eq!(b.states[0], a.states[0]);
+        assert_eq!(b.obs(), a.obs());
+    }
+
+    #[test]
+    fn states_of_another_env_are_refused_naming_the_mismatch() {
+        let mut q = Quadrotor3d::new(&EnvConfig::quadrotor3d()).unwrap();
+        q.reset(&mut env_rng(1, 0)).unwrap();
+        let before = q.save_episode();
+        let mut v = Vtol2d::new(&EnvConfig::vtol2d()).unwrap();
+        v.reset(&mut env_rng(1, 0)).unwrap();
+        let e = q.load_episode(&v.save_episode(), "ep").unwrap_err().to_string();
+        assert!(
+            e.contains("ep.env") && e.contains("vtol2d") && e.contains("quadrotor3d"),
+            "{e}"
+        );
+        // Office uses the same vehicle but another config.
+        let office = Quadrotor3d::new(&EnvConfig::office()).unwrap();
+        let e = q
+            .load_episode(&office.save_episode(), "ep")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("office"), "{e}");
+        let mut bad = before.clone();
+        bad.obs.pop();
+        let e = q.load_episode(&bad, "ep").unwrap_err().to_string();
+        assert!(e.contains("ep.obs length") && e.contains("20"), "{e}");
+        let mut bad = before.clone();
+        bad.cur = 2;
+        assert!(q
+            .load_episode(&bad, "ep")
+            .unwrap_err()
+            .to_string()
+            .contains("ep.cur"));
+        let mut bad = before.clone();
+        bad.course = None;
+        let e = q.load_episode(&bad, "ep").unwrap_err().to_string();
+        assert!(e.contains("ep.course") && e.contains("missing"), "{e}");
+        // A planar env refuses a course off the x–z plane.
+        let mut planar = v.save_episode();
+        if let Some(c) = planar.course.as_mut() {
+            c.points[1][1] = 0.5;
+        }
+        let e = v.load_episode(&planar, "ep").unwrap_err().to_string();
+        assert!(e.contains("ep.course.points[1][1]"), "{e}");
+        // After all these refusals q is unchanged.
+        assert_eq!(
+            serde_json::to_string(&q.save_episode()).unwrap(),
+            serde_json::to_string(&before).unwrap()
+        );
+    }
+}
