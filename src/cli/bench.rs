@@ -18,7 +18,7 @@ pub enum What {
 
 /// Arguments of `flyonic bench`.
 #[derive(clap::Args)]
-#[command(after_help = "Example:\n  flyonic bench --what all      # about a minute on 2 cores")]
+#[command(after_help = "Example:\n  flyonic bench --what all      # a few minutes on 2 cores")]
 pub struct BenchArgs {
     /// Which benchmark.
     #[arg(long, value_enum, default_value_t = What::All)]
@@ -32,14 +32,22 @@ pub struct BenchArgs {
     /// Threads for the training benchmark.
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
+    /// Repetitions of the physics and environment benchmarks; the best and the median are printed
+    /// (a shared or virtual machine slows single runs down by 10-20 % at random).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub repeat: u32,
 }
 
-fn line(label: &str, t: &flyonic::bench::Throughput, unit: &str) {
+/// One line: the best of the repetitions, the median and the count.
+fn line(label: &str, runs: &[flyonic::bench::Throughput], unit: &str) {
+    let mut rates: Vec<f64> = runs.iter().map(|t| t.per_second()).collect();
+    rates.sort_by(f64::total_cmp);
     println!(
-        "{label}  {:>12.0} {unit}/s  ({} in {:.3} s)",
-        t.per_second(),
-        t.steps,
-        t.seconds
+        "{label}  {:>12.0} {unit}/s  (best of {}; median {:.0}; {} {unit} per run)",
+        rates[rates.len() - 1],
+        rates.len(),
+        rates[rates.len() / 2],
+        runs[0].steps
     );
 }
 
@@ -48,16 +56,27 @@ pub fn run(args: BenchArgs) -> flyonic::Result<ExitCode> {
     let all = args.what == What::All;
     if all || args.what == What::Physics {
         std::hint::black_box(flyonic::bench::crazyflie_physics(args.steps / 10));
-        let t = flyonic::bench::crazyflie_physics(args.steps);
+        let runs: Vec<_> = (0..args.repeat)
+            .map(|_| flyonic::bench::crazyflie_physics(args.steps))
+            .collect();
         line(
             "physics  crazyflie_model + rigid_body_simple       1 thread ",
-            &t,
+            &runs,
             "steps",
         );
     }
     if all || args.what == What::Env {
-        for (label, t) in flyonic::env::bench::standard(args.steps)? {
-            line(&label, &t, "steps");
+        let mut rows: Vec<(String, Vec<flyonic::bench::Throughput>)> = Vec::new();
+        for _ in 0..args.repeat {
+            for (k, (label, t)) in flyonic::env::bench::standard(args.steps)?.into_iter().enumerate() {
+                match rows.get_mut(k) {
+                    Some(row) => row.1.push(t),
+                    None => rows.push((label, vec![t])),
+                }
+            }
+        }
+        for (label, runs) in &rows {
+            line(label, runs, "steps");
         }
     }
     if all || args.what == What::Train {

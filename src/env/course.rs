@@ -226,7 +226,7 @@ impl Course {
     /// `calculate_progress`: project x on every segment, dummy one included,
     /// `t = clamp(((x − w_k)·d_k)/‖d_k‖², 0, 1)`, `φ_k = w_k + t·d_k`, and keep the first segment
     /// of smallest `‖x − φ_k‖` (Julia's `argmin`).
-    #[inline]
+    #[inline(always)]
     pub fn project(&self, x: &Vec3) -> Projection {
         // Candidates are compared by squared distance; only when two squared distances are so
         // close that their square roots could round to the same value are the roots compared, so
