@@ -116,8 +116,8 @@ impl TrainObserver for ProgressObserver {
             s.transitions_per_s,
             s.checkpoint.display()
         );
-        if let Some(m) = &s.last_eval {
-            eprintln!("last {}", eval_line(s.steps, m));
+        if let Some((step, m)) = &s.last_eval {
+            eprintln!("last {}", eval_line(*step, m));
         }
     }
 }

@@ -78,8 +78,8 @@ pub struct TrainSummary {
     pub updates: u64,
     /// Stopped early on request.
     pub stopped: bool,
-    /// The last evaluation.
-    pub last_eval: Option<EvalMetrics>,
+    /// The last evaluation and the vector step it was made at.
+    pub last_eval: Option<(u64, EvalMetrics)>,
     /// The latest checkpoint.
     pub checkpoint: PathBuf,
     /// Wall time of this invocation.
@@ -482,7 +482,10 @@ pub fn train(
         steps: step,
         updates: run.learner.updates,
         stopped,
-        last_eval: run.state.last_eval.as_ref().map(metrics_from_array),
+        last_eval: run
+            .state
+            .last_eval_step
+            .zip(run.state.last_eval.as_ref().map(metrics_from_array)),
         checkpoint: run.checkpoint_path(),
         wall,
         steps_this_run,
