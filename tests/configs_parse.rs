@@ -1,5 +1,5 @@
 //! Every shipped training config in `configs/` parses and validates (unknown keys, wrong types and
-//! out-of-range values would be errors), and the environment it names can be built.
+//! out-of-range values would be errors).
 
 use flyonic::trainer::config::TrainConfig;
 use std::path::Path;

@@ -168,6 +168,15 @@ fn mismatched_states_are_refused_and_leave_the_env_unchanged() {
     broken["envs"][3]["episode"]["course"]["next"] = serde_json::json!(0);
     let e = err(q.load_state(&broken));
     assert!(e.contains("env_state.envs[3].episode.course.next"), "{e}");
+    // A running episode with every target reached (next = N) would index past the targets.
+    let mut broken = before.clone();
+    broken["envs"][1]["episode"]["status"] = serde_json::json!("running");
+    broken["envs"][1]["episode"]["course"]["next"] = serde_json::json!(4);
+    let e = err(q.load_state(&broken));
+    assert!(
+        e.contains("env_state.envs[1].episode.course.next") && e.contains("running"),
+        "{e}"
+    );
 
     // Not a flight state at all (the toy env's, garbage): a parse error, not a panic.
     let toy = flyonic::trainer::toy_env::PointMassVec::new(&Default::default(), 4, 1);
@@ -254,7 +263,9 @@ fn interrupted_and_resumed_quadrotor3d_training_writes_identical_metrics() {
     let b = dir("b");
     let s1 = train(&tiny(160), &opts(&b, false), &mut Messages::default()).unwrap();
     assert_eq!(s1.steps, 160);
-    // Resume with another thread count (allowed to change; results do not depend on it).
+    // Resume with `threads = 2` (allowed to change). make_vec_env caps the env threads at
+    // n_envs / 64, so both runs step their 4 envs on one thread; `resume_is_exact` covers
+    // resuming on another thread count.
     let mut rest = tiny(320);
     rest.threads = 2;
     let mut msgs = Messages::default();

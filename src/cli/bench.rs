@@ -42,11 +42,11 @@ pub struct BenchArgs {
 fn line(label: &str, runs: &[flyonic::bench::Throughput], unit: &str) {
     let mut rates: Vec<f64> = runs.iter().map(|t| t.per_second()).collect();
     rates.sort_by(f64::total_cmp);
+    let n = rates.len();
+    let median = (rates[(n - 1) / 2] + rates[n / 2]) / 2.0;
     println!(
-        "{label}  {:>12.0} {unit}/s  (best of {}; median {:.0}; {} {unit} per run)",
-        rates[rates.len() - 1],
-        rates.len(),
-        rates[rates.len() / 2],
+        "{label}  {:>12.0} {unit}/s  (best of {n}; median {median:.0}; {} {unit} per run)",
+        rates[n - 1],
         runs[0].steps
     );
 }

@@ -461,8 +461,9 @@ pub struct EnvConfig {
     /// Improvement, off by default: project R back onto SO(3) after each step.
     pub orthonormalize: bool,
     /// Reward shaping, off by default (0; the original has no such term): subtracted once from the
-    /// reward of the step that ends an episode by a failure (`body_rate`, `speed`, `crashed`,
-    /// `off_path`, `non_finite`), never for success or the time limit. `≥ 0`.
+    /// reward of the step that ends an episode by a failure ([`super::EndReason::is_failure`]:
+    /// `body_rate`, `speed`, `crashed`, `off_path`, `non_finite`, `invalid_action`), never for
+    /// success or the time limit. `≥ 0`.
     pub crash_penalty: f64,
 }
 

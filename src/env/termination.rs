@@ -46,9 +46,7 @@ impl EndReason {
             EndReason::NonFinite => "non_finite",
         }
     }
-}
 
-impl EndReason {
     /// A failure (`body_rate`, `speed`, `crashed`, `off_path`, `non_finite`, `invalid_action`):
     /// neither success nor the time limit. The env's optional `crash_penalty` is paid for these.
     pub fn is_failure(self) -> bool {

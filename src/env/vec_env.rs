@@ -502,6 +502,7 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
             env: self.kind_name().into(),
             envs,
         };
+        // Cannot fail: every field is a number, string, bool or sequence (non-finite f64 are strings).
         serde_json::to_value(&saved).ok()
     }
 

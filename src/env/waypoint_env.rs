@@ -350,17 +350,20 @@ impl<V: Vehicle> WaypointEnv<V> {
         Ok(())
     }
 
-    /// The vectorised path: a non-finite action ends the episode (reason `InvalidAction`, reward
-    /// 0) without stepping; a non-finite reward is replaced by 0 (the episode then ends as
-    /// `NonFinite`). Never leaves a non-finite observation behind when it reports `done = false`.
+    /// The vectorised path: a non-finite action ends the episode (reason `InvalidAction`)
+    /// without stepping; a non-finite reward is replaced (the episode then ends as `NonFinite`).
+    /// Both get the reward `0 − crash_penalty` (0 by default). Never leaves a non-finite
+    /// observation behind when it reports `done = false`.
     #[inline]
     pub fn step_lenient(&mut self, action: &[f64]) -> StepOutcome {
+        let failed = 0.0 - self.cfg.crash_penalty;
         if !action.iter().all(|a| a.is_finite()) {
             self.status = Status::Ended(EndReason::InvalidAction);
             self.reached_in_step = false;
             self.steps += 1;
+            self.episode_return += failed;
             return StepOutcome {
-                reward: 0.0,
+                reward: failed,
                 terminated: true,
                 truncated: false,
                 end: Some(EndReason::InvalidAction),
@@ -369,12 +372,13 @@ impl<V: Vehicle> WaypointEnv<V> {
         let mut out = self.step_unchecked(action);
         if !out.reward.is_finite() {
             self.episode_return -= out.reward;
-            self.episode_return = if self.episode_return.is_finite() {
+            let kept = if self.episode_return.is_finite() {
                 self.episode_return
             } else {
                 0.0
             };
-            out.reward = 0.0;
+            self.episode_return = kept + failed;
+            out.reward = failed;
             out.terminated = true;
             out.truncated = false;
             out.end = Some(EndReason::NonFinite);

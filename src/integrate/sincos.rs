@@ -1,15 +1,24 @@
 //! `sin n` and `cos n` of the rotation angle of one step, inlined into the integrator.
 //!
 //! The rotation angle of a step is `n = ‖Ω‖ = ‖ω̄‖·Δt`, almost always well below π/4 (‖ω‖ < 31 rad/s
-//! at Δt = 0.025). For `0 ≤ n ≤ π/4` (high word ≤ `0x3fe921fb`) this evaluates FreeBSD msun's
+//! at Δt = 0.025). For `|n| ≲ π/4` (high word ≤ `0x3fe921fb`, as in libm) this evaluates FreeBSD msun's
 //! `__kernel_sin(n, 0, 0)` and `__kernel_cos(n, 0)` in their exact operation order, which is what
 //! `libm::sincos` (the `libm` crate, a Rust port of musl/msun) returns in that range, bit for bit;
 //! every other argument goes to `libm::sincos` itself. Written here only because `libm::sincos` is
 //! not inlined: the call makes the integrator spill every live xmm register around it (measured:
 //! about 15 % of the physics step; see `docs/performance.md`).
 //!
-//! The coefficients are msun's minimax polynomials (SunPro, 1993: "Permission to use, copy, modify,
-//! and distribute this software is freely granted, provided that this notice is preserved").
+//! The coefficients and the evaluation order are FreeBSD msun's `k_sin.c` / `k_cos.c`, whose notice
+//! reads:
+//!
+//! ```text
+//! Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+//!
+//! Developed at SunPro, a Sun Microsystems, Inc. business.
+//! Permission to use, copy, modify, and distribute this
+//! software is freely granted, provided that this notice
+//! is preserved.
+//! ```
 
 const S1: f64 = f64::from_bits(0xBFC55555_55555549); // -1.66666666666666324348e-1
 const S2: f64 = f64::from_bits(0x3F811111_1110F8A6); // 8.33333333332248946124e-3
@@ -26,7 +35,7 @@ const C6: f64 = f64::from_bits(0xBDA8FAE9_BE8838D4); // -1.13596475577881948265e
 
 /// `(sin n, cos n)`, bit-identical to `libm::sincos(n)` for every f64 `n`.
 ///
-/// For `2⁻²⁷·√2 ≤ |n| ≤ π/4`, with `z = n²`, `w = z²`, `h = z/2`:
+/// For `2⁻²⁷·√2 ≤ |n| ≲ π/4`, with `z = n²`, `w = z²`, `h = z/2`:
 /// `sin n = n + z·n·(S1 + z·(S2 + z(S3 + z·S4) + z·w(S5 + z·S6)))`,
 /// `cos n = (1 − h) + (((1 − (1 − h)) − h) + z·(z(C1 + z(C2 + z·C3)) + w²(C4 + z(C5 + z·C6))))`;
 /// below that `(n, 1)`.
@@ -86,10 +95,13 @@ mod tests {
         ] {
             same(f64::from_bits(bits));
         }
-        for n in [0.0, -0.0, 1e-300, 5e-324, 0.8, 1.0, 2.5, 100.0, 1e300] {
+        for n in [
+            0.0, -0.0, 1e-300, 5e-324, -5e-324, 0.8, 1.0, 2.5, 100.0, 1e300, -3.0,
+        ] {
             same(n);
         }
-        for n in [f64::INFINITY, f64::NAN] {
+        same(-f64::from_bits(0x3fe9_21fb_ffff_ffff));
+        for n in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
             let (s, c) = sincos(n);
             assert!(s.is_nan() && c.is_nan());
         }

@@ -184,12 +184,16 @@ impl<V: Vehicle> WaypointEnv<V> {
             ("obs_dim", s.obs_dim, V::OBS_DIM),
             ("action_dim", s.action_dim, V::ACTION_DIM),
             ("num_waypoints", s.num_waypoints, self.cfg.num_waypoints),
-            ("obs length", s.obs.len(), V::OBS_DIM),
+            ("obs", s.obs.len(), V::OBS_DIM),
         ] {
             if saved != here {
                 return Err(Error::invalid(
                     format!("{field}.{name}"),
-                    saved,
+                    if name == "obs" {
+                        format!("{saved} values")
+                    } else {
+                        saved.to_string()
+                    },
                     format!("this run's {kind} env has {here}"),
                 ));
             }
@@ -212,6 +216,16 @@ impl<V: Vehicle> WaypointEnv<V> {
                     }
                 }
                 course.load_state(c, &f)?;
+                if s.status == Status::Running && course.complete() {
+                    return Err(Error::invalid(
+                        format!("{f}.next"),
+                        c.next,
+                        format!(
+                            "must be below N = {} while the episode is running (every target reached ends it)",
+                            course.n_targets()
+                        ),
+                    ));
+                }
                 if s.projection.segment >= course.n_targets() {
                     return Err(Error::invalid(
                         format!("{field}.projection.segment"),
@@ -383,7 +397,7 @@ mod tests {
         let mut bad = before.clone();
         bad.obs.pop();
         let e = q.load_episode(&bad, "ep").unwrap_err().to_string();
-        assert!(e.contains("ep.obs length") && e.contains("20"), "{e}");
+        assert!(e.contains("ep.obs = 20 values") && e.contains("has 21"), "{e}");
         let mut bad = before.clone();
         bad.cur = 2;
         assert!(q
