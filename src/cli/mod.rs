@@ -48,6 +48,7 @@ enum Command {
 
 /// Parse the arguments, run the subcommand, turn errors into a message and exit code 1.
 pub fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Replay(a) => replay::run(a),
@@ -63,5 +64,15 @@ pub fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Rust ignores SIGPIPE, so printing into a closed pipe (`flyonic eval … | head -1`) would panic in
+/// `println!`. Restoring the default makes the process end quietly there, like any Unix tool.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in `main`, before any thread exists; SIG_DFL is a valid handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
