@@ -16,6 +16,7 @@ mod train;
 /// Start here:
 ///   flyonic train                                  train the 3D quadrotor, slow phase (built-in config)
 ///   flyonic train configs/quadrotor3d_fast.toml    then the fast phase, starting from the slow checkpoint
+///   flyonic train configs/quadrotor3d_slow_improved.toml   improved recipe: flies after ~40 min on 2 cores
 ///   flyonic eval runs/quadrotor3d_slow/checkpoint.safetensors --episodes 200
 ///   flyonic fly --env quadrotor3d --controller hover --out runs/hover     (CSV, JSON, SVG plot)
 ///   flyonic replay validation/*.json               check the physics against the reference cases
