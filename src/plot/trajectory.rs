@@ -317,12 +317,26 @@ pub fn svg(traj: &Trajectory) -> String {
         traj.completion_time
             .map_or(String::new(), |t| format!(" · completion {t:.3} s"))
     );
-    let _ = writeln!(
-        s,
-        r##"<text x="{MARGIN:.1}" y="{:.1}" font-size="11" fill="#333">{}</text>"##,
-        height - 12.0,
-        escape(&caption)
-    );
+    // A caption wider than the figure (≈ 6 px per character at 11 px) goes on two lines, split at
+    // the " · " nearest to its middle.
+    let lines: Vec<&str> = match caption
+        .match_indices(" · ")
+        .map(|(i, _)| i)
+        .min_by_key(|&i| (i as i64 - caption.len() as i64 / 2).abs())
+    {
+        Some(i) if caption.chars().count() as f64 * 6.0 > width - MARGIN - 12.0 => {
+            vec![&caption[..i], &caption[i + " · ".len()..]]
+        }
+        _ => vec![caption.as_str()],
+    };
+    for (k, line) in lines.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            r##"<text x="{MARGIN:.1}" y="{:.1}" font-size="11" fill="#333">{}</text>"##,
+            height - 12.0 - 14.0 * (lines.len() - 1 - k) as f64,
+            escape(line)
+        );
+    }
     s.push_str("</svg>\n");
     s
 }
