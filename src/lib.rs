@@ -15,6 +15,7 @@ pub mod cases;
 pub mod env;
 pub mod error;
 pub mod integrate;
+mod json_f64;
 #[cfg(feature = "julia")]
 pub mod julia;
 pub mod model;

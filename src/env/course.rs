@@ -262,6 +262,13 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
+    /// A course of N = 3 targets (and the dummy) on `pts`.
+    fn course(pts: &[Vec3; 4]) -> Course {
+        let mut c = Course::default();
+        c.load(3, pts, "w").unwrap();
+        c
+    }
+
     /// Spec §5.1 reference: `calculate_progress(points, [12, 0, 8]) = (3, [10.844118830662813, 0,
     /// 9.474228289933471])` (1-based segment 3 = 0-based 2). The reference has 4 points, i.e.
     /// N = 3 targets and a dummy.
@@ -273,8 +280,7 @@ mod tests {
             Vec3::new(10.512488076821521, 0.0, 9.214210390293555),
             Vec3::new(15.81883218564874, 0.0, 13.374694404403403),
         ];
-        let mut c = Course::default();
-        c.load(3, &pts, "w").unwrap();
+        let c = course(&pts);
         let p = c.project(&Vec3::new(12.0, 0.0, 8.0));
         assert_eq!(p.segment, 2);
         assert_relative_eq!(p.point.x, 10.844118830662813, max_relative = 1e-14);
@@ -298,8 +304,7 @@ mod tests {
             Vec3::new(0.0, 0.0, 1.2),
             Vec3::new(0.0, 0.0, 5.0),
         ];
-        let mut c = Course::default();
-        c.load(3, &pts, "w").unwrap();
+        let mut c = course(&pts);
         // Exactly r_tol away: not reached (strict <).
         assert!(c.check_arrival(&Vec3::new(0.0, 0.0, 0.5), 0.5).is_none());
         // Within both target 1 and target 2: only target 1 counts in this call.
@@ -323,8 +328,7 @@ mod tests {
             Vec3::new(1.0, 1.0, 0.0),
             Vec3::new(5.0, 5.0, 5.0),
         ];
-        let mut c = Course::default();
-        c.load(3, &pts, "w").unwrap();
+        let c = course(&pts);
         let p = c.project(&Vec3::new(2.0, -1.0, 0.0));
         assert_eq!(p.segment, 0);
         assert_eq!(p.point, Vec3::new(1.0, 0.0, 0.0));

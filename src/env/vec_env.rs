@@ -88,6 +88,12 @@ impl<V: Vehicle> Envs<V> {
     }
 }
 
+/// The workers' chunks, locked (they are idle between commands). A free function, so that the
+/// caller can hold them next to a mutable borrow of its local envs.
+fn lock_chunks<V: Vehicle>(workers: &[Worker<V>]) -> Vec<MutexGuard<'_, Chunk<V>>> {
+    workers.iter().map(|w| lock(&w.chunk)).collect()
+}
+
 fn reset_slot<V: Vehicle>(slot: &mut Slot<V>) -> &[f64] {
     // The config was validated and a first reset succeeded at construction; a generator then
     // draws a zero-length segment with probability 0 (16 redraws are tried).
@@ -337,11 +343,6 @@ impl<V: Vehicle> VecEnv<V> {
         self.local.slots[0].env.config().env.name()
     }
 
-    /// The worker chunks, locked (they are idle between commands).
-    fn lock_chunks(&self) -> Vec<MutexGuard<'_, Chunk<V>>> {
-        self.workers.iter().map(|w| lock(&w.chunk)).collect()
-    }
-
     /// Hand `cmd` to the workers (their inputs are in place); returns its epoch.
     fn signal(&self, cmd: u64) -> u64 {
         let sh = &self.shared;
@@ -485,7 +486,7 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
     /// Every env's RNG stream and episode in progress, in env order (independent of the thread
     /// count). Summaries not yet drained are not part of it.
     fn save_state(&self) -> Option<serde_json::Value> {
-        let chunks = self.lock_chunks();
+        let chunks = lock_chunks(&self.workers);
         let envs = self
             .local
             .slots
@@ -534,7 +535,7 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
                 format!("this vectorised env has {} envs", self.n),
             ));
         }
-        let mut chunks: Vec<_> = self.workers.iter().map(|w| lock(&w.chunk)).collect();
+        let mut chunks = lock_chunks(&self.workers);
         let slots = self
             .local
             .slots

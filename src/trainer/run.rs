@@ -28,6 +28,7 @@ use super::metrics::{
 };
 use super::ppo::UpdateStats;
 use crate::env::{EpisodeSummary, VecEnvironment};
+use crate::json_f64::Num;
 use crate::plot::line::{LineChart, Series};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -97,25 +98,9 @@ pub struct TrainSummary {
 struct RunState {
     episodes: EpisodeAccumulator,
     last_eval_step: Option<u64>,
-    /// NaN entries (no successful episode) are `null` in JSON.
-    #[serde(with = "nan_as_null")]
-    last_eval: Option<[f64; 7]>,
-}
-
-/// JSON has no NaN (serde_json writes it as `null` and then cannot read it back as an f64):
-/// non-finite metrics are written as `null` and read back as NaN, so a run state whose last
-/// evaluation had no success (NaN velocity and completion times) survives a checkpoint.
-mod nan_as_null {
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    pub fn serialize<S: Serializer>(v: &Option<[f64; 7]>, s: S) -> Result<S::Ok, S::Error> {
-        v.map(|a| a.map(|x| x.is_finite().then_some(x))).serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 7]>, D::Error> {
-        let v = Option::<[Option<f64>; 7]>::deserialize(d)?;
-        Ok(v.map(|a| a.map(|x| x.unwrap_or(f64::NAN))))
-    }
+    /// NaN entries (an evaluation without a successful episode) go through JSON as `"NaN"`; the
+    /// `null` that older checkpoints hold there reads back as NaN too.
+    last_eval: Option<[Num; 7]>,
 }
 
 fn metrics_to_array(m: &EvalMetrics) -> [f64; 7] {
@@ -249,7 +234,7 @@ impl Run<'_> {
             .row(&eval_row(step, step * cfg.ppo.num_envs as u64, &m))?;
         self.eval_csv.flush()?;
         self.state.last_eval_step = Some(step);
-        self.state.last_eval = Some(metrics_to_array(&m));
+        self.state.last_eval = Some(metrics_to_array(&m).map(Num));
         render_plots(&self.out)?;
         self.observer.on_eval(step, &m);
         Ok(m)
@@ -485,7 +470,7 @@ pub fn train(
         last_eval: run
             .state
             .last_eval_step
-            .zip(run.state.last_eval.as_ref().map(metrics_from_array)),
+            .zip(run.state.last_eval.map(|a| metrics_from_array(&a.map(|n| n.0)))),
         checkpoint: run.checkpoint_path(),
         wall,
         steps_this_run,
@@ -610,15 +595,23 @@ mod tests {
                 successes: 0,
             },
             last_eval_step: Some(80),
-            last_eval: Some([4.0, 0.0, f64::NAN, f64::NAN, f64::NAN, -17.5, 12.25]),
+            last_eval: Some([4.0, 0.0, f64::NAN, f64::NAN, f64::NAN, -17.5, 12.25].map(Num)),
         };
         let text = serde_json::to_string(&serde_json::to_value(&st).unwrap()).unwrap();
         let back: RunState = serde_json::from_value(serde_json::from_str(&text).unwrap()).unwrap();
         assert_eq!((back.episodes, back.last_eval_step), (st.episodes, Some(80)));
-        let (a, b) = (back.last_eval.unwrap(), st.last_eval.unwrap());
+        let (a, b) = (
+            back.last_eval.unwrap().map(|n| n.0),
+            st.last_eval.unwrap().map(|n| n.0),
+        );
         for (x, y) in a.iter().zip(&b) {
             assert!(x == y || (x.is_nan() && y.is_nan()), "{a:?} vs {b:?}");
         }
+        // Checkpoints written before NaN was stored as "NaN" hold `null` there (serde_json's NaN).
+        let mut old = serde_json::to_value(&st).unwrap();
+        old["last_eval"][2] = serde_json::Value::Null;
+        let back: RunState = serde_json::from_value(old).unwrap();
+        assert!(back.last_eval.unwrap()[2].0.is_nan());
         let none: RunState =
             serde_json::from_str(&serde_json::to_string(&RunState::default()).unwrap()).unwrap();
         assert!(none.last_eval.is_none());
