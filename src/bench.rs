@@ -1,6 +1,6 @@
 //! Throughput measurements behind `flyonic bench` (numbers are recorded in `docs/performance.md`).
 
-use crate::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
+use crate::integrate::{rigid_body_simple, RigidBodyState, RotationCoefficients, SimpleOptions};
 use crate::model::crazyflie_model;
 use crate::params::CrazyflieParams;
 use crate::{Mat3, Vec3};
@@ -25,10 +25,14 @@ impl Throughput {
 
 /// `steps` Crazyflie physics steps (`crazyflie_model` + `rigid_body_simple`, Δt = 0.025) on the
 /// calling thread, with PWM commands that vary every step so nothing is hoisted out of the loop.
-/// The state is reset to hover every 1000 steps to keep it bounded.
-pub fn crazyflie_physics(steps: u64) -> Throughput {
+/// The state is reset to hover every 1000 steps to keep it bounded. `rotation_coefficients`
+/// picks the evaluation of the rotation update (the default is [`RotationCoefficients::Series`]).
+pub fn crazyflie_physics(steps: u64, rotation_coefficients: RotationCoefficients) -> Throughput {
     let p = CrazyflieParams::crazyflie();
-    let opt = SimpleOptions::default();
+    let opt = SimpleOptions {
+        rotation_coefficients,
+        ..SimpleOptions::default()
+    };
     let start = RigidBodyState::at_rest(Vec3::zeros(), Mat3::identity());
     let mut s = start;
     let base = 37_288.0;

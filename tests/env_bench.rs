@@ -30,7 +30,10 @@ fn env_single_only() {
     let cfg = flyonic::env::EnvConfig::quadrotor3d();
     let (mut best_p, mut best_e) = (0.0f64, 0.0f64);
     for _ in 0..5 {
-        best_p = best_p.max(flyonic::bench::crazyflie_physics(5_000_000).per_second());
+        best_p = best_p.max(
+            flyonic::bench::crazyflie_physics(5_000_000, flyonic::integrate::RotationCoefficients::Series)
+                .per_second(),
+        );
         best_e = best_e.max(
             flyonic::env::bench::quadrotor3d_single(&cfg, 5_000_000)
                 .unwrap()

@@ -55,13 +55,22 @@ fn line(label: &str, runs: &[flyonic::bench::Throughput], unit: &str) {
 pub fn run(args: BenchArgs) -> flyonic::Result<ExitCode> {
     let all = args.what == What::All;
     if all || args.what == What::Physics {
-        std::hint::black_box(flyonic::bench::crazyflie_physics(args.steps / 10));
-        let runs: Vec<_> = (0..args.repeat)
-            .map(|_| flyonic::bench::crazyflie_physics(args.steps))
-            .collect();
+        use flyonic::integrate::RotationCoefficients::{Quotient, Series};
+        std::hint::black_box(flyonic::bench::crazyflie_physics(args.steps / 10, Series));
+        // Interleaved, so that both see the same machine.
+        let (mut series, mut quotient) = (Vec::new(), Vec::new());
+        for _ in 0..args.repeat {
+            series.push(flyonic::bench::crazyflie_physics(args.steps, Series));
+            quotient.push(flyonic::bench::crazyflie_physics(args.steps, Quotient));
+        }
         line(
             "physics  crazyflie_model + rigid_body_simple       1 thread ",
-            &runs,
+            &series,
+            "steps",
+        );
+        line(
+            "physics  the same, rotation_coefficients=quotient  1 thread ",
+            &quotient,
             "steps",
         );
     }

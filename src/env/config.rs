@@ -14,6 +14,7 @@
 //! dt = 0.025
 //! next_next_after_last = "keep"  # keep | zero (observation 19–21 / 10–11 after the last waypoint)
 //! crash_penalty = 0.0          # shaping, off by default: paid once when an episode ends by a failure
+//! rotation_coefficients = "series"  # series | quotient: how sin n/n, (1 − cos n)/n² are evaluated
 //!
 //! [fast]                       # the phase constants of §6.6
 //! v_max = 30.0
@@ -27,7 +28,7 @@
 //! ```
 
 use crate::error::{Error, Result};
-use crate::integrate::GRAVITY_W;
+use crate::integrate::{RotationCoefficients, GRAVITY_W};
 use crate::params::Coefficients;
 use crate::path::{office_track, Increment, WaypointGenerator, OFFICE_TARGETS};
 use crate::{Mat3, Vec3};
@@ -460,6 +461,10 @@ pub struct EnvConfig {
     pub next_next_after_last: NextNextAfterLast,
     /// Improvement, off by default: project R back onto SO(3) after each step.
     pub orthonormalize: bool,
+    /// How the rotation update evaluates `sin n / n` and `(1 − cos n)/n²`: `series` (default) or
+    /// `quotient` (the original's expression; equal to a few ulp, see [`RotationCoefficients`]).
+    #[serde(default)]
+    pub rotation_coefficients: RotationCoefficients,
     /// Reward shaping, off by default (0; the original has no such term): subtracted once from the
     /// reward of the step that ends an episode by a failure ([`super::EndReason::is_failure`]:
     /// `body_rate`, `speed`, `crashed`, `off_path`, `non_finite`, `invalid_action`), never for
@@ -492,6 +497,7 @@ impl EnvConfig {
             },
             next_next_after_last: NextNextAfterLast::Keep,
             orthonormalize: false,
+            rotation_coefficients: RotationCoefficients::Series,
             crash_penalty: 0.0,
         }
     }

@@ -141,6 +141,7 @@ impl<V: Vehicle> WaypointEnv<V> {
             opt: SimpleOptions {
                 gravity_w: cfg.gravity_w(),
                 orthonormalize: cfg.orthonormalize,
+                rotation_coefficients: cfg.rotation_coefficients,
             },
             reward: RewardParams {
                 phase: cfg.phase,

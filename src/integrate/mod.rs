@@ -1,10 +1,12 @@
 //! Rigid-body integrators (spec §4): one time step from a state and a body wrench.
 
 mod quaternion;
+mod rodrigues;
 mod simple;
 mod sincos;
 
 pub use quaternion::{rigid_body_quaternion, QuaternionOptions, QuaternionState};
+pub use rodrigues::{rodrigues_coefficients, RotationCoefficients};
 pub use simple::{rigid_body_simple, RigidBodyState, SimpleOptions};
 
 use crate::Vec3;

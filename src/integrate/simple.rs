@@ -1,6 +1,7 @@
 //! `rigid_body_simple`: semi-implicit Euler for translation, Lie-group (Rodrigues) update for the
 //! rotation matrix (spec §4.1). Used by every RL environment.
 
+use super::rodrigues::{rodrigues_coefficients, rodrigues_matrix, RotationCoefficients};
 use super::{rotation_damping_torque, GRAVITY_W};
 use crate::model::Wrench;
 use crate::params::Body;
@@ -56,6 +57,9 @@ pub struct SimpleOptions {
     /// Improvement (off by default): project `R_1` back onto SO(3) after each step. The original
     /// never re-orthonormalises, so round-off slowly drifts `R` away from a rotation.
     pub orthonormalize: bool,
+    /// How `sin n / n` and `(1 − cos n)/n²` are evaluated: default [`RotationCoefficients::Series`];
+    /// [`RotationCoefficients::Quotient`] is the original's expression. Equal to a few ulp.
+    pub rotation_coefficients: RotationCoefficients,
 }
 
 impl Default for SimpleOptions {
@@ -63,6 +67,7 @@ impl Default for SimpleOptions {
         SimpleOptions {
             gravity_w: GRAVITY_W,
             orthonormalize: false,
+            rotation_coefficients: RotationCoefficients::Series,
         }
     }
 }
@@ -73,7 +78,7 @@ impl Default for SimpleOptions {
 /// dv_W = (R0·F_B + m·g) · (Δt/m);   v_W1 = R0·v_B0 + dv_W;   x1 = x0 + v_W1·Δt   (new velocity)
 /// τ_d  = sign(ω0) ∘ ω0² ∘ D;        ω1 = ω0 + Δt·J⁻¹(τ_B − τ_d − ω0 × (J·ω0))
 /// Ω    = R0 · (½(ω0 + ω1)·Δt);      n = ‖Ω‖;   S = [Ω]×
-/// R1   = R0 if n == 0, else (I + S·(sin n / n) + S²·((1 − cos n)/n²)) · R0
+/// R1   = R0 if n == 0, else (I + S·(sin n / n) + S²·((1 − cos n)/n²)) · R0   (a, b: `rotation_coefficients`)
 /// t1   = t0 + Δt;                   v_B1 = R1ᵀ·v_W1
 /// ```
 /// Only the first Magnus term is used and `R1` is not re-orthonormalised (quirks of the original).
@@ -99,13 +104,13 @@ pub fn rigid_body_simple(
 
     let big_omega_b = ((s.omega_b + omega1) * 0.5) * dt;
     let big_omega_w = s.r_w * big_omega_b;
-    let n = big_omega_w.norm();
-    let mut r_w1 = if n == 0.0 {
+    // n = ‖Ω_W‖ = √z; `n == 0` exactly when `z == 0` (nalgebra's norm is `√(norm_squared)`).
+    let z = big_omega_w.norm_squared();
+    let mut r_w1 = if z == 0.0 {
         s.r_w
     } else {
-        // `libm::sincos` (musl/msun), with its kernels inlined for n ≤ π/4 (see `sincos.rs`).
-        let (sin_n, cos_n) = super::sincos::sincos(n);
-        rodrigues(&big_omega_w, sin_n / n, (1.0 - cos_n) / (n * n)) * s.r_w
+        let (a, b) = rodrigues_coefficients(z, opt.rotation_coefficients);
+        rodrigues_matrix(&big_omega_w, a, b) * s.r_w
     };
     if opt.orthonormalize {
         r_w1 = orthonormalize(&r_w1);
@@ -117,34 +122,4 @@ pub fn rigid_body_simple(
         omega_b: omega1,
         t: s.t + dt,
     }
-}
-
-/// `I + S·a + S²·b` with `S = [w]×`, written out entry by entry. Every entry sums the same
-/// non-zero products in the same order as the full 3×3 products `S·S` (row · column, left to
-/// right) and `I + S·a + S²·b` would, so the f64 result is identical; only the multiplications
-/// by the structural zeros of `S` are skipped.
-#[inline]
-fn rodrigues(w: &Vec3, a: f64, b: f64) -> Mat3 {
-    let (x, y, z) = (w.x, w.y, w.z);
-    // S = [0 −z y; z 0 −x; −y x 0]; S² row i · column j, skipping the zero terms.
-    let s00 = -z * z - y * y;
-    let s01 = y * x;
-    let s02 = z * x;
-    let s10 = x * y;
-    let s11 = -z * z - x * x;
-    let s12 = z * y;
-    let s20 = x * z;
-    let s21 = y * z;
-    let s22 = -y * y - x * x;
-    Mat3::new(
-        1.0 + s00 * b,
-        -z * a + s01 * b,
-        y * a + s02 * b,
-        z * a + s10 * b,
-        1.0 + s11 * b,
-        -x * a + s12 * b,
-        -y * a + s20 * b,
-        x * a + s21 * b,
-        1.0 + s22 * b,
-    )
 }

@@ -1,12 +1,20 @@
-//! `sin n` and `cos n` of the rotation angle of one step, inlined into the integrator.
+//! FreeBSD msun's sin/cos kernel polynomials, inlined into the integrator's rotation update, used
+//! two ways (see [`super::RotationCoefficients`]):
+//!
+//! * [`rodrigues_series`] (the default): `sin n / n` and `(1 − cos n)/n²` straight from `z = n²`. The
+//!   kernels are `sin n = n + z·n·(S1 + z·r_s(z))` and `cos n = 1 − z/2 + z·r_c(z)`, so
+//!   `sin n / n = 1 + z·(S1 + z·r_s(z))` and `(1 − cos n)/n² = 1/2 − r_c(z)`: no square root, no
+//!   division and no cancellation in `1 − cos n`.
+//! * [`sincos`] (`RotationCoefficients::Quotient`, the original's expression): `sin n` and `cos n`
+//!   themselves. For `|n| ≲ π/4` (high word ≤ `0x3fe921fb`, as in libm) this evaluates msun's
+//!   `__kernel_sin(n, 0, 0)` and `__kernel_cos(n, 0)` in their exact operation order, which is what
+//!   `libm::sincos` (the `libm` crate, a Rust port of musl/msun) returns in that range, bit for bit;
+//!   every other argument goes to `libm::sincos` itself. Written here only because `libm::sincos` is
+//!   not inlined: the call makes the integrator spill every live xmm register around it (measured:
+//!   about 15 % of the physics step; see `docs/performance.md`).
 //!
 //! The rotation angle of a step is `n = ‖Ω‖ = ‖ω̄‖·Δt`, almost always well below π/4 (‖ω‖ < 31 rad/s
-//! at Δt = 0.025). For `|n| ≲ π/4` (high word ≤ `0x3fe921fb`, as in libm) this evaluates FreeBSD msun's
-//! `__kernel_sin(n, 0, 0)` and `__kernel_cos(n, 0)` in their exact operation order, which is what
-//! `libm::sincos` (the `libm` crate, a Rust port of musl/msun) returns in that range, bit for bit;
-//! every other argument goes to `libm::sincos` itself. Written here only because `libm::sincos` is
-//! not inlined: the call makes the integrator spill every live xmm register around it (measured:
-//! about 15 % of the physics step; see `docs/performance.md`).
+//! at Δt = 0.025), the kernels' range.
 //!
 //! The coefficients and the evaluation order are FreeBSD msun's `k_sin.c` / `k_cos.c`, whose notice
 //! reads:
@@ -32,6 +40,27 @@ const C3: f64 = f64::from_bits(0x3EFA01A0_19CB1590); // 2.48015872894767294178e-
 const C4: f64 = f64::from_bits(0xBE927E4F_809C52AD); // -2.75573143513906633035e-7
 const C5: f64 = f64::from_bits(0x3E21EE9E_BDB4B1C4); // 2.08757232129817482790e-9
 const C6: f64 = f64::from_bits(0xBDA8FAE9_BE8838D4); // -1.13596475577881948265e-11
+
+/// Largest `z = n²` of [`rodrigues_series`]: `(π/4)²`, the kernels' range.
+pub(super) const SERIES_MAX_Z: f64 = std::f64::consts::FRAC_PI_4 * std::f64::consts::FRAC_PI_4;
+
+/// `(sin n / n, (1 − cos n)/n²)` from `z = n²`, for `0 ≤ z ≤ (π/4)²`, with `w = z²`:
+///
+/// ```text
+/// sin n / n      = 1 + z·(S1 + z·(S2 + z(S3 + z·S4) + z·w(S5 + z·S6)))
+/// (1 − cos n)/n² = 1/2 − (z(C1 + z(C2 + z·C3)) + w²(C4 + z(C5 + z·C6)))
+/// ```
+///
+/// Within 0.61 and 0.56 ulp of the exact values on `[1e-20, (π/4)²]` (against 50-digit mpmath in
+/// `tests/rotation_coefficients.rs`); `1 − cos n` divided by `n²` in f64 is off by up to ~1e12 ulp
+/// at small `n`, where it cancels.
+#[inline(always)]
+pub(super) fn rodrigues_series(z: f64) -> (f64, f64) {
+    let w = z * z;
+    let r_s = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let r_c = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    (1.0 + z * (S1 + z * r_s), 0.5 - r_c)
+}
 
 /// `(sin n, cos n)`, bit-identical to `libm::sincos(n)` for every f64 `n`.
 ///
