@@ -20,9 +20,10 @@ pub enum RotationCoefficients {
     #[default]
     Series,
     /// The original's expression: `n = √z`, `sin n / n` and `(1 − cos n)/(n·n)`, with sin and cos
-    /// from msun (`libm`), as builds before 2026-12-14 computed it (bit for bit). For small `n`,
-    /// `1 − cos n` cancels: `b` loses up to half its digits, and for `n < 2⁻²⁷` it is 0 (`cos n`
-    /// rounds to 1), so the second-order term drops out. About 25 % slower than `Series`.
+    /// from msun (`libm`), as builds up to commit 918ff3c computed it (bit for bit). For small
+    /// `n`, `1 − cos n` cancels: `b` loses up to half its digits, and for `n < 2⁻²⁷` it is 0
+    /// (`cos n` rounds to 1), so the second-order term drops out. The physics step is about 20 %
+    /// slower than with `Series` (`docs/performance.md`).
     Quotient,
 }
 
