@@ -388,3 +388,40 @@ fn crash_penalty_is_paid_once_and_only_for_failures() {
     let e = err(Quadrotor3d::new(&bad));
     assert!(e.contains("crash_penalty") && e.contains(">= 0"), "{e}");
 }
+
+/// `time_penalty` (shaping, off by default) is paid in every step, success, time limit and failure
+/// alike: the free fall of the test above with the penalty 0.25 has every reward 0.25 lower, the
+/// same length and the same end. Negative values are refused.
+#[test]
+fn time_penalty_is_paid_in_every_step() {
+    let rewards = |cfg: &EnvConfig| {
+        let mut env = Quadrotor3d::new(cfg).unwrap();
+        env.reset_with_waypoints(&straight_up(4, 1.0)).unwrap();
+        let mut out = Vec::new();
+        loop {
+            let s = env.step(&[0.0; 4]).unwrap();
+            out.push((s.reward, s.info.end));
+            if s.done() {
+                return out;
+            }
+        }
+    };
+    let penalised = EnvConfig {
+        time_penalty: 0.25,
+        ..EnvConfig::quadrotor3d()
+    };
+    let (a, b) = (rewards(&EnvConfig::quadrotor3d()), rewards(&penalised));
+    assert_eq!(a.len(), b.len());
+    assert_eq!(a.last().unwrap().1, Some(EndReason::Crashed));
+    for (k, ((ra, ea), (rb, eb))) in a.iter().zip(&b).enumerate() {
+        assert_eq!((*rb, eb), (ra - 0.25, ea), "step {}", k + 1);
+    }
+    for bad in [-0.5, f64::NAN] {
+        let cfg = EnvConfig {
+            time_penalty: bad,
+            ..EnvConfig::quadrotor3d()
+        };
+        let e = err(Quadrotor3d::new(&cfg));
+        assert!(e.contains("time_penalty") && e.contains(">= 0"), "{e}");
+    }
+}

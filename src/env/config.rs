@@ -14,6 +14,7 @@
 //! dt = 0.025
 //! next_next_after_last = "keep"  # keep | zero (observation 19–21 / 10–11 after the last waypoint)
 //! crash_penalty = 0.0          # shaping, off by default: paid once when an episode ends by a failure
+//! time_penalty = 0.0           # shaping, off by default: paid in every step
 //! rotation_coefficients = "series"  # series | quotient: how sin n/n, (1 − cos n)/n² are evaluated
 //!
 //! [fast]                       # the phase constants of §6.6
@@ -470,6 +471,10 @@ pub struct EnvConfig {
     /// `body_rate`, `speed`, `crashed`, `off_path`, `non_finite`, `invalid_action`), never for
     /// success or the time limit. `≥ 0`.
     pub crash_penalty: f64,
+    /// Reward shaping, off by default (0; the original has no such term): subtracted from the
+    /// reward of every step, so that each step an episode lasts costs this much. `≥ 0`.
+    #[serde(default)]
+    pub time_penalty: f64,
 }
 
 impl EnvConfig {
@@ -499,6 +504,7 @@ impl EnvConfig {
             orthonormalize: false,
             rotation_coefficients: RotationCoefficients::Series,
             crash_penalty: 0.0,
+            time_penalty: 0.0,
         }
     }
 
@@ -623,12 +629,13 @@ impl EnvConfig {
         positive_finite("off_path_limit", self.off_path_limit)?;
         positive_finite("time_limit_per_waypoint", self.time_limit_per_waypoint)?;
         positive_finite("dt", self.dt)?;
-        if !(self.crash_penalty.is_finite() && self.crash_penalty >= 0.0) {
-            return Err(Error::invalid(
-                "crash_penalty",
-                self.crash_penalty,
-                "must be finite and >= 0",
-            ));
+        for (field, v) in [
+            ("crash_penalty", self.crash_penalty),
+            ("time_penalty", self.time_penalty),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::invalid(field, v, "must be finite and >= 0"));
+            }
         }
         if !(2..=100_000).contains(&self.num_waypoints) {
             return Err(Error::invalid(

@@ -310,6 +310,7 @@ impl<V: Vehicle> WaypointEnv<V> {
             end.truncated = false;
             end.reason = Some(EndReason::NonFinite);
         }
+        reward -= self.cfg.time_penalty;
         if end.reason.is_some_and(EndReason::is_failure) {
             reward -= self.cfg.crash_penalty;
         }
@@ -353,11 +354,11 @@ impl<V: Vehicle> WaypointEnv<V> {
 
     /// The vectorised path: a non-finite action ends the episode (reason `InvalidAction`)
     /// without stepping; a non-finite reward is replaced (the episode then ends as `NonFinite`).
-    /// Both get the reward `0 − crash_penalty` (0 by default). Never leaves a non-finite
-    /// observation behind when it reports `done = false`.
+    /// Both get the reward `0 − time_penalty − crash_penalty` (0 by default). Never leaves a
+    /// non-finite observation behind when it reports `done = false`.
     #[inline]
     pub fn step_lenient(&mut self, action: &[f64]) -> StepOutcome {
-        let failed = 0.0 - self.cfg.crash_penalty;
+        let failed = 0.0 - self.cfg.time_penalty - self.cfg.crash_penalty;
         if !action.iter().all(|a| a.is_finite()) {
             self.status = Status::Ended(EndReason::InvalidAction);
             self.reached_in_step = false;
