@@ -389,9 +389,10 @@ fn crash_penalty_is_paid_once_and_only_for_failures() {
     assert!(e.contains("crash_penalty") && e.contains(">= 0"), "{e}");
 }
 
-/// `time_penalty` (shaping, off by default) is paid in every step, success, time limit and failure
-/// alike: the free fall of the test above with the penalty 0.25 has every reward 0.25 lower, the
-/// same length and the same end. Negative values are refused.
+/// `time_penalty` (shaping, off by default) is paid in every step: the free fall of the test above
+/// with the penalty 0.25 has every reward 0.25 lower, the same length and the same end. On the
+/// vectorised path a NaN action ends the episode with the reward `−time_penalty − crash_penalty`.
+/// Negative and NaN values are refused.
 #[test]
 fn time_penalty_is_paid_in_every_step() {
     let rewards = |cfg: &EnvConfig| {
@@ -416,6 +417,14 @@ fn time_penalty_is_paid_in_every_step() {
     for (k, ((ra, ea), (rb, eb))) in a.iter().zip(&b).enumerate() {
         assert_eq!((*rb, eb), (ra - 0.25, ea), "step {}", k + 1);
     }
+    let mut env = Quadrotor3d::new(&EnvConfig {
+        crash_penalty: 7.0,
+        ..penalised
+    })
+    .unwrap();
+    env.reset_with_waypoints(&straight_up(4, 1.0)).unwrap();
+    let s = env.step_lenient(&[f64::NAN; 4]);
+    assert_eq!((s.reward, s.end), (-7.25, Some(EndReason::InvalidAction)));
     for bad in [-0.5, f64::NAN] {
         let cfg = EnvConfig {
             time_penalty: bad,

@@ -1,6 +1,9 @@
 //! The shipped `results/` stay true: every final checkpoint, evaluated as its
 //! `eval_final_deterministic.json` was, gives the recorded metrics. This is a regression check of
-//! documented numbers (they were written by earlier builds of this code), not a correctness test.
+//! documented numbers (they were written by earlier builds of this code), not a correctness test,
+//! and it holds bit for bit only on a CPU like the one that recorded them (the policy's f32
+//! products pick AVX2/FMA kernels at run time), so it is not part of `cargo test`:
+//! `cargo test --release --test results_reproduce -- --ignored`.
 //!
 //! The recorded files come from builds whose rotation update used the original's quotient form
 //! of Rodrigues' coefficients. With the default series the success rates, velocities and times are
@@ -34,6 +37,7 @@ fn runs() -> Vec<PathBuf> {
 }
 
 #[test]
+#[ignore = "compares with files recorded on the project machine; run by hand with --ignored"]
 fn every_final_checkpoint_gives_its_recorded_metrics() {
     let dirs = runs();
     assert!(dirs.len() >= 4, "{dirs:?}");
@@ -65,6 +69,7 @@ fn every_final_checkpoint_gives_its_recorded_metrics() {
 }
 
 #[test]
+#[ignore = "compares with files recorded on the project machine; run by hand with --ignored"]
 fn quotient_coefficients_repeat_a_recorded_evaluation_byte_for_byte() {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/quadrotor3d_slow_improved");
     // The run's [env] table (config.toml) plus the key.

@@ -15,10 +15,13 @@ use std::f64::consts::FRAC_PI_4;
 
 use RotationCoefficients::{Quotient, Series};
 
-/// Distance from `got` to `want` in units of the last place of `want`.
+/// Distance from `got` to `want` in units of the last place of `want` (the smaller spacing
+/// where `want` is a power of two).
 fn ulps(got: f64, want: f64) -> f64 {
-    let up = f64::from_bits(want.abs().to_bits() + 1) - want.abs();
-    (got - want).abs() / up
+    let w = want.abs();
+    let up = f64::from_bits(w.to_bits() + 1) - w;
+    let down = w - f64::from_bits(w.to_bits() - 1);
+    (got - want).abs() / up.min(down)
 }
 
 /// `(z, sin √z / √z, (1 − cos √z)/z)`: the exact f64 `z` and the two functions to 25 digits,
@@ -61,7 +64,7 @@ fn series_is_within_one_ulp_of_50_digit_values() {
     assert_eq!(MPMATH[22].0, FRAC_PI_4 * FRAC_PI_4);
     for (z, a_ref, b_ref) in MPMATH {
         let (a, b) = rodrigues_coefficients(z, Series);
-        // The reference is the f64 nearest to the exact value, and the series is within 0.61 ulp
+        // The reference is the f64 nearest to the exact value, and the series is within 0.65 ulp
         // of the exact value, so at most one ulp from the reference.
         assert!(ulps(a, a_ref) <= 1.0, "z = {z:e}: a = {a:e}, want {a_ref:e}");
         assert!(ulps(b, b_ref) <= 1.0, "z = {z:e}: b = {b:e}, want {b_ref:e}");
@@ -90,17 +93,18 @@ fn quotient_is_the_original_expression_bit_for_bit() {
 
 #[test]
 fn quotient_loses_the_second_order_term_at_tiny_angles_and_series_keeps_it() {
-    // n = 1e-9 < 2⁻²⁷: cos n rounds to 1, so the original's (1 − cos n)/n² is exactly 0; the
+    // n = 1e-9 < 2⁻²⁷·√2: cos n rounds to 1, so the original's (1 − cos n)/n² is exactly 0; the
     // series gives the limit 1/2. Both give sin n / n = 1 (the exact value is 1 − n²/6).
     let z = 1e-18;
     assert_eq!(rodrigues_coefficients(z, Quotient), (1.0, 0.0));
     assert_eq!(rodrigues_coefficients(z, Series), (1.0, 0.5));
-    // At n = 0.01 the quotient's b is off by ~1e-12 relative (cancellation), the series' by < 1 ulp.
+    // At n = 0.01 the quotient's b is off by 2.9e-13 relative, ~2 600 ulp (cancellation); the
+    // series' by < 1 ulp.
     let (_, b_q) = rodrigues_coefficients(1e-4, Quotient);
     let (_, b_s) = rodrigues_coefficients(1e-4, Series);
     let b_ref = MPMATH[7].2; // z = 1e-4
     assert!(ulps(b_s, b_ref) <= 1.0);
-    assert!(ulps(b_q, b_ref) > 10.0, "quotient b = {b_q:e}");
+    assert!(ulps(b_q, b_ref) > 1000.0, "quotient b = {b_q:e}");
 }
 
 #[test]

@@ -15,14 +15,15 @@ use serde::{Deserialize, Serialize};
 pub enum RotationCoefficients {
     /// Default. For `z ≤ (π/4)²` (‖ω‖ ≤ 31 rad/s at Δt = 0.025): `a` and `b` as polynomials in `z`,
     /// the series of msun's sin/cos kernels (`1 + z·(S1 + z·r_s(z))` and `1/2 − r_c(z)`), each within
-    /// 0.61 ulp of the exact value. No square root, no division, and no cancellation in `1 − cos n`.
+    /// 0.65 ulp of the exact value. No square root, no division, and no cancellation in `1 − cos n`.
     /// Larger angles are evaluated as [`Self::Quotient`].
     #[default]
     Series,
     /// The original's expression: `n = √z`, `sin n / n` and `(1 − cos n)/(n·n)`, with sin and cos
     /// from msun (`libm`), as builds up to commit 918ff3c computed it (bit for bit). For small
-    /// `n`, `1 − cos n` cancels: `b` loses up to half its digits, and for `n < 2⁻²⁷` it is 0
-    /// (`cos n` rounds to 1), so the second-order term drops out. The physics step is about 20 %
+    /// `n`, `1 − cos n` cancels: the relative error of `b` grows like 2⁻⁵³/n² (2.9e-13 at
+    /// `n = 0.01`); below `n = 2⁻²⁷·√2 ≈ 1.05e-8` `cos n` rounds to 1, so `b = 0` and the
+    /// second-order term drops out, and just above it `b` has no correct digit (0.99 at 1.06e-8). The physics step is about 20 %
     /// slower than with `Series` (`docs/performance.md`).
     Quotient,
 }
