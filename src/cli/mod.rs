@@ -23,7 +23,8 @@ mod train;
 ///   flyonic bench                                  measure simulator and training speed
 ///
 /// Configs for every phase are in configs/; the equations, options and quirks in docs/.
-/// `flyonic <command> --help` explains each command.
+/// Trained policies with their numbers (e.g. the office track in 3.18 s, the paper's PPO 3.61 s)
+/// are in results/ (results/README.md). `flyonic <command> --help` explains each command.
 #[derive(Parser)]
 #[command(name = "flyonic", version, about, long_about, verbatim_doc_comment)]
 struct Cli {
