@@ -337,31 +337,37 @@ fn the_documented_config_example_parses() {
     EnvConfig::from_toml_str(&block, "src/env/config.rs").unwrap();
 }
 
+/// Rewards and end reasons of one Quadrotor3d episode on `course` with zero thrust commands, until
+/// it ends or after `steps` steps.
+fn zero_thrust_rewards(cfg: &EnvConfig, course: &[Vec3], steps: usize) -> Vec<(f64, Option<EndReason>)> {
+    let mut env = Quadrotor3d::new(cfg).unwrap();
+    env.reset_with_waypoints(course).unwrap();
+    let mut out = Vec::new();
+    for _ in 0..steps {
+        let s = env.step(&[0.0; 4]).unwrap();
+        out.push((s.reward, s.info.end));
+        if s.done() {
+            break;
+        }
+    }
+    out
+}
+
 /// `crash_penalty` (shaping, off by default) is paid once, in the failing step only: a free fall
 /// from rest with zero thrust ends `crashed` below z = −1; the same fall with the penalty 7 has the
 /// same rewards except the last, which is 7 lower. A time-limit end pays nothing.
 #[test]
 fn crash_penalty_is_paid_once_and_only_for_failures() {
-    let rewards = |cfg: &EnvConfig, course: &[Vec3], steps: usize| {
-        let mut env = Quadrotor3d::new(cfg).unwrap();
-        env.reset_with_waypoints(course).unwrap();
-        let mut out = Vec::new();
-        for _ in 0..steps {
-            let s = env.step(&[0.0; 4]).unwrap();
-            out.push((s.reward, s.info.end));
-            if s.done() {
-                break;
-            }
-        }
-        out
-    };
     let plain = EnvConfig::quadrotor3d();
     let penalised = EnvConfig {
         crash_penalty: 7.0,
         ..EnvConfig::quadrotor3d()
     };
     let course = straight_up(4, 1.0);
-    let (a, b) = (rewards(&plain, &course, 1000), rewards(&penalised, &course, 1000));
+    let (a, b) = (
+        zero_thrust_rewards(&plain, &course, 1000),
+        zero_thrust_rewards(&penalised, &course, 1000),
+    );
     assert_eq!(a.len(), b.len());
     assert_eq!(a.last().unwrap().1, Some(EndReason::Crashed));
     for (k, ((ra, _), (rb, _))) in a.iter().zip(&b).enumerate() {
@@ -376,8 +382,8 @@ fn crash_penalty_is_paid_once_and_only_for_failures() {
     };
     let far = straight_up(4, 100.0);
     let (a, b) = (
-        rewards(&weightless(0.0), &far, 1000),
-        rewards(&weightless(7.0), &far, 1000),
+        zero_thrust_rewards(&weightless(0.0), &far, 1000),
+        zero_thrust_rewards(&weightless(7.0), &far, 1000),
     );
     assert_eq!(a.last().unwrap().1, Some(EndReason::TimeLimit));
     assert_eq!(a, b);
@@ -395,23 +401,15 @@ fn crash_penalty_is_paid_once_and_only_for_failures() {
 /// Negative and NaN values are refused.
 #[test]
 fn time_penalty_is_paid_in_every_step() {
-    let rewards = |cfg: &EnvConfig| {
-        let mut env = Quadrotor3d::new(cfg).unwrap();
-        env.reset_with_waypoints(&straight_up(4, 1.0)).unwrap();
-        let mut out = Vec::new();
-        loop {
-            let s = env.step(&[0.0; 4]).unwrap();
-            out.push((s.reward, s.info.end));
-            if s.done() {
-                return out;
-            }
-        }
-    };
+    let course = straight_up(4, 1.0);
     let penalised = EnvConfig {
         time_penalty: 0.25,
         ..EnvConfig::quadrotor3d()
     };
-    let (a, b) = (rewards(&EnvConfig::quadrotor3d()), rewards(&penalised));
+    let (a, b) = (
+        zero_thrust_rewards(&EnvConfig::quadrotor3d(), &course, 1000),
+        zero_thrust_rewards(&penalised, &course, 1000),
+    );
     assert_eq!(a.len(), b.len());
     assert_eq!(a.last().unwrap().1, Some(EndReason::Crashed));
     for (k, ((ra, ea), (rb, eb))) in a.iter().zip(&b).enumerate() {
@@ -422,7 +420,7 @@ fn time_penalty_is_paid_in_every_step() {
         ..penalised
     })
     .unwrap();
-    env.reset_with_waypoints(&straight_up(4, 1.0)).unwrap();
+    env.reset_with_waypoints(&course).unwrap();
     let s = env.step_lenient(&[f64::NAN; 4]);
     assert_eq!((s.reward, s.end), (-7.25, Some(EndReason::InvalidAction)));
     for bad in [-0.5, f64::NAN] {

@@ -72,14 +72,15 @@ fn every_final_checkpoint_gives_its_recorded_metrics() {
 #[ignore = "compares with files recorded on the project machine; run by hand with --ignored"]
 fn quotient_coefficients_repeat_a_recorded_evaluation_byte_for_byte() {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/quadrotor3d_slow_improved");
-    // The run's [env] table (config.toml) plus the key.
+    // The run's [env] table (its config.toml) plus the key.
+    let config: toml::Table = std::fs::read_to_string(d.join("config.toml"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    let mut table = config["env"].as_table().unwrap().clone();
+    table.insert("rotation_coefficients".into(), "quotient".into());
     let env = std::env::temp_dir().join(format!("flyonic-results-{}.toml", std::process::id()));
-    std::fs::write(
-        &env,
-        "env = \"quadrotor3d\"\nphase = \"slow\"\noff_path_limit = 1.0\ncrash_penalty = 0.0\n\
-         rotation_coefficients = \"quotient\"\n",
-    )
-    .unwrap();
+    std::fs::write(&env, toml::to_string(&table).unwrap()).unwrap();
     let got = eval(
         &d.join("checkpoint.safetensors"),
         &["--env", env.to_str().unwrap()],

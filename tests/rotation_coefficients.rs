@@ -125,7 +125,7 @@ fn series_hands_over_to_the_quotient_above_pi_over_4() {
     // Large angles (a full turn in one step) stay finite and exact to round-off: n = 2π.
     let n = 2.0 * std::f64::consts::PI;
     let (a, b) = rodrigues_coefficients(n * n, Series);
-    assert!(a.abs() < 1e-15 && (b - 0.0).abs() < 1e-15, "a = {a:e}, b = {b:e}");
+    assert!(a.abs() < 1e-15 && b.abs() < 1e-15, "a = {a:e}, b = {b:e}");
 }
 
 /// Whole `rigid_body_simple` steps from random states with body rates up to 40 rad/s (so both
