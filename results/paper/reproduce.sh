@@ -26,6 +26,8 @@ phase() {
 phase vtol2d_slow 1500000
 phase vtol2d_fast 1500000 $out/vtol2d_slow/checkpoints/step_500000.safetensors
 phase quadrotor3d_slow 15000000
+# the second faithful variant: the network of the original's trained checkpoint (docs/quirks.md, Q3)
+phase quadrotor3d_slow_relu 15000000
 phase office_slow 2000000 $out/quadrotor3d_slow/checkpoint.safetensors
 phase office_fast 4000000 $out/office_slow/checkpoint.safetensors
 phase quadrotor3d_fast 10000000 $out/quadrotor3d_slow/checkpoint.safetensors

@@ -26,7 +26,9 @@ struct Phase {
     name: &'static str,
     env: &'static str,
     phase: &'static str,
-    hidden: usize,
+    hidden: [usize; 2],
+    /// Hidden-layer activation of actor and critic.
+    activation: Activation,
     lr: f64,
     total_steps: u64,
     save_every: u64,
@@ -35,12 +37,13 @@ struct Phase {
     warm_start: bool,
 }
 
-const PHASES: [Phase; 6] = [
+const PHASES: [Phase; 7] = [
     Phase {
         name: "vtol2d_slow",
         env: "vtol2d",
         phase: "slow",
-        hidden: 128,
+        hidden: [128, 128],
+        activation: Activation::Tanh,
         lr: 1e-3,
         total_steps: 1_500_000,
         save_every: 10_000,
@@ -51,7 +54,8 @@ const PHASES: [Phase; 6] = [
         name: "vtol2d_fast",
         env: "vtol2d",
         phase: "fast",
-        hidden: 128,
+        hidden: [128, 128],
+        activation: Activation::Tanh,
         lr: 1e-3,
         total_steps: 1_500_000,
         save_every: 10_000,
@@ -62,7 +66,22 @@ const PHASES: [Phase; 6] = [
         name: "quadrotor3d_slow",
         env: "quadrotor3d",
         phase: "slow",
-        hidden: 256,
+        hidden: [256, 256],
+        activation: Activation::Tanh,
+        lr: 1e-4,
+        total_steps: 40_000_000,
+        save_every: 100_000,
+        test_episodes: 200,
+        warm_start: false,
+    },
+    Phase {
+        // The second faithful variant: the network of the original's trained 3D checkpoint
+        // (docs/quirks.md, Q3), everything else as `quadrotor3d_slow`.
+        name: "quadrotor3d_slow_relu",
+        env: "quadrotor3d",
+        phase: "slow",
+        hidden: [256, 128],
+        activation: Activation::Relu,
         lr: 1e-4,
         total_steps: 40_000_000,
         save_every: 100_000,
@@ -73,7 +92,8 @@ const PHASES: [Phase; 6] = [
         name: "quadrotor3d_fast",
         env: "quadrotor3d",
         phase: "fast",
-        hidden: 256,
+        hidden: [256, 256],
+        activation: Activation::Tanh,
         lr: 1e-4,
         total_steps: 60_000_000,
         save_every: 100_000,
@@ -84,7 +104,8 @@ const PHASES: [Phase; 6] = [
         name: "office_slow",
         env: "office",
         phase: "slow",
-        hidden: 256,
+        hidden: [256, 256],
+        activation: Activation::Tanh,
         lr: 1e-4,
         total_steps: 2_000_000,
         save_every: 100_000,
@@ -95,7 +116,8 @@ const PHASES: [Phase; 6] = [
         name: "office_fast",
         env: "office",
         phase: "fast",
-        hidden: 256,
+        hidden: [256, 256],
+        activation: Activation::Tanh,
         lr: 1e-4,
         total_steps: 4_000_000,
         save_every: 100_000,
@@ -115,9 +137,9 @@ fn faithful_configs_hold_the_originals_values() {
         assert_eq!(keys, ["env", "phase"], "{what}: [env] overrides {keys:?}");
         assert_eq!(c.env["env"].as_str(), Some(p.env), "{what}");
         assert_eq!(c.env["phase"].as_str(), Some(p.phase), "{what}");
-        // Networks: two tanh layers, state-dependent logσ head, raw Gaussian samples.
-        assert_eq!(c.policy.hidden, vec![p.hidden, p.hidden], "{what}");
-        assert_eq!(c.policy.activation, Activation::Tanh, "{what}");
+        // Networks: two hidden layers, state-dependent logσ head, raw Gaussian samples.
+        assert_eq!(c.policy.hidden, p.hidden.to_vec(), "{what}");
+        assert_eq!(c.policy.activation, p.activation, "{what}");
         assert_eq!(c.policy.log_std, LogStdMode::StateDependent, "{what}");
         assert_eq!(c.policy.squash, SquashKind::None, "{what}");
         assert!(!c.policy.obs_norm, "{what}");
