@@ -757,7 +757,10 @@ fn positive_finite(field: &str, v: f64) -> Result<()> {
     }
 }
 
-fn merge(base: &mut toml::Value, patch: toml::Value) {
+/// Merge `patch` over `base` key by key (tables recursively); a `waypoints` table naming a
+/// `generator` replaces the base's waypoint source instead of merging into it. Also used by the
+/// trainer to merge a curriculum phase's or the evaluation's env overrides over the run's `[env]`.
+pub(crate) fn merge(base: &mut toml::Value, patch: toml::Value) {
     match (base, patch) {
         (toml::Value::Table(b), toml::Value::Table(p)) => {
             for (k, v) in p {

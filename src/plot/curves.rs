@@ -13,9 +13,10 @@
 //! ```
 //!
 //! The first four are the paper's Fig. 3; the `train_*` ones have a point per PPO update, so a
-//! young run shows curves before its evaluations do.
+//! young run shows curves before its evaluations do. In a run with a curriculum every chart marks
+//! the start of each phase after the first with a dashed vertical line labelled with its name.
 
-use super::line::{Band, LineChart, Series};
+use super::line::{Band, LineChart, Marker, Series};
 use crate::trainer::checkpoint::write_atomic;
 use crate::trainer::metrics::{read_columns, EVAL_HEADER};
 use crate::Result;
@@ -50,6 +51,12 @@ fn pairs(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
 /// Write the plots listed in the module docs into `out/plots/`, from `out/eval.csv` and
 /// `out/train.csv`.
 pub fn render(out: &Path) -> Result<()> {
+    render_with_phases(out, &[])
+}
+
+/// [`render`], marking each `(vector step, name)` of `phases` (the starts of a curriculum's
+/// phases after the first) on every chart.
+pub fn render_with_phases(out: &Path, phases: &[(f64, String)]) -> Result<()> {
     let dir = out.join("plots");
     let mut charts: Vec<(String, LineChart)> = Vec::new();
 
@@ -135,7 +142,14 @@ pub fn render(out: &Path) -> Result<()> {
         c.empty_note = "no PPO update yet".into();
         charts.push((file, c));
     }
-    for (file, c) in charts {
+    for (file, mut c) in charts {
+        c.markers = phases
+            .iter()
+            .map(|(x, name)| Marker {
+                x: *x,
+                label: name.clone(),
+            })
+            .collect();
         write_atomic(&dir.join(format!("{file}.svg")), c.to_svg().as_bytes())?;
     }
     Ok(())

@@ -39,6 +39,15 @@ impl Series {
     }
 }
 
+/// A labelled vertical line (the start of a curriculum phase).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Marker {
+    /// Where, on the x axis.
+    pub x: f64,
+    /// Text beside the top of the line.
+    pub label: String,
+}
+
 /// A chart with one or more series.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LineChart {
@@ -54,6 +63,9 @@ pub struct LineChart {
     pub y_range: Option<(f64, f64)>,
     /// Shown in the plot area when no series has a finite point (e.g. "no successful flight yet").
     pub empty_note: String,
+    /// Dashed vertical lines, drawn behind the series (default: none); their x values count in
+    /// the x range.
+    pub markers: Vec<Marker>,
 }
 
 const W: f64 = 640.0;
@@ -104,6 +116,7 @@ impl LineChart {
             series,
             y_range: None,
             empty_note: "no data yet".into(),
+            markers: Vec::new(),
         }
     }
 
@@ -117,7 +130,8 @@ impl LineChart {
     /// The chart as an SVG document.
     pub fn to_svg(&self) -> String {
         let empty = self.finite_points().next().is_none();
-        let (x0, x1) = x_range(extent(self.finite_points().map(|p| p.0)));
+        let marks = self.markers.iter().map(|m| m.x);
+        let (x0, x1) = x_range(extent(self.finite_points().map(|p| p.0).chain(marks)));
         let (y0, y1) = self.y_range.unwrap_or_else(|| {
             let bands = self
                 .series
@@ -196,6 +210,21 @@ impl LineChart {
                 LEFT + pw / 2.0,
                 TOP + ph / 2.0,
                 escape(&self.empty_note)
+            );
+        }
+        for m in self.markers.iter().filter(|m| m.x.is_finite()) {
+            let x = sx(m.x);
+            let _ = writeln!(
+                s,
+                r##"<line class="marker" x1="{x:.1}" y1="{TOP}" x2="{x:.1}" y2="{:.1}" stroke="#555" stroke-dasharray="4 3"/>"##,
+                TOP + ph
+            );
+            let _ = writeln!(
+                s,
+                r##"<text class="marker" x="{:.1}" y="{:.1}" font-size="11" fill="#555">{}</text>"##,
+                x + 3.0,
+                TOP + 12.0,
+                escape(&m.label)
             );
         }
         let mut legend: Vec<(String, String)> = Vec::new();

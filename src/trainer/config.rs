@@ -28,8 +28,14 @@
 //! [eval]
 //! every = 100_000
 //! episodes = 200
+//! env = { r_tol = 0.3 }        # optional: evaluate on another env (default: the training env)
+//!
+//! [[curriculum.phase]]         # optional: phases run in order (super::curriculum)
+//! name = "slow"
+//! steps = 500_000
 //! ```
 
+use super::curriculum::Curriculum;
 use crate::policy::{Activation, ActorCriticSpec, LogStdMode};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -103,6 +109,10 @@ pub struct TrainConfig {
     pub train: RunConfig,
     /// Periodic evaluation (docs/training.md, Evaluation protocol).
     pub eval: EvalConfig,
+    /// Phases run in order in one run ([`super::curriculum`]; default: none, one phase of the
+    /// config as it is).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub curriculum: Option<Curriculum>,
 }
 
 /// Networks and action distribution (docs/training.md).
@@ -266,6 +276,11 @@ pub struct EvalConfig {
     pub seed: u64,
     /// Fly the mean action instead of sampling (the original samples).
     pub deterministic: bool,
+    /// Evaluate on another environment than the training one: keys merged over the training
+    /// `[env]` table (of the current phase, in a curriculum), or a whole env table when it names
+    /// `env` (e.g. `env = { env = "office" }`). Default: none (the training env).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub env: Option<toml::Table>,
 }
 
 impl Default for TrainConfig {
@@ -280,6 +295,7 @@ impl Default for TrainConfig {
             ppo: PpoConfig::default(),
             train: RunConfig::default(),
             eval: EvalConfig::default(),
+            curriculum: None,
         }
     }
 }
@@ -347,11 +363,12 @@ impl Default for EvalConfig {
             episodes: 200,
             seed: 1_000_003,
             deterministic: false,
+            env: None,
         }
     }
 }
 
-fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
+pub(crate) fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
     if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(())
     } else {
@@ -517,6 +534,7 @@ impl TrainConfig {
         count("train.checkpoint_every", t.checkpoint_every, 1, u64::MAX / 2)?;
         in_range("train.max_memory_gib", t.max_memory_gib, 1e-3, 1e6)?;
         count("eval.episodes", self.eval.episodes as u64, 1, 10_000_000)?;
+        self.validate_curriculum()?;
         // The environment's sizes are not known yet: one observation and one action give a lower
         // bound (the estimate grows with both), enough to refuse huge networks and rollouts here.
         self.check_memory(1, 1, false)

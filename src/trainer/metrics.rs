@@ -47,6 +47,17 @@ pub const EVAL_HEADER: &[&str] = &[
     "mean_length",
 ];
 
+/// Columns appended to both files in a run with a curriculum (docs/training.md): the phase's
+/// index (0-based) and name. Runs without one write no such columns, so their files and readers
+/// stay as they were.
+pub const PHASE_COLUMNS: &[&str] = &["phase", "phase_name"];
+
+/// The columns of a file with header `base`, with [`PHASE_COLUMNS`] after them when `curriculum`.
+pub fn header(base: &[&'static str], curriculum: bool) -> Vec<&'static str> {
+    let extra = if curriculum { PHASE_COLUMNS } else { &[] };
+    base.iter().chain(extra).copied().collect()
+}
+
 /// A number as written to CSV: [`crate::format::num`] (shortest round-trip digits, an exponent
 /// for very small and very large magnitudes, `NaN` for "no value").
 pub fn fmt_num(x: f64) -> String {

@@ -6,6 +6,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod controller;
 pub mod course_env;
+pub mod curriculum;
 pub mod env_factory;
 pub mod evaluate;
 pub mod learner;

@@ -41,8 +41,9 @@ use super::checkpoint::{self, write_atomic, Checkpoint};
 use super::config::{InitLoad, TrainConfig};
 use super::env_factory::EnvChoice;
 use super::evaluate::{evaluate, EvalMetrics};
-use super::learner::{stream, Learner, PhaseTimes, STREAM_EVAL};
-use super::metrics::{eval_row, train_row, CsvLog, EpisodeAccumulator, EVAL_HEADER, TRAIN_HEADER};
+use super::curriculum::{Advance, CurriculumState};
+use super::learner::{stream, Learner, PhaseTimes, STREAM_EVAL, STREAM_POLICY, STREAM_SHUFFLE};
+use super::metrics::{self, eval_row, train_row, CsvLog, EpisodeAccumulator, EVAL_HEADER, TRAIN_HEADER};
 use super::ppo::UpdateStats;
 use super::tensorboard::EventWriter;
 use crate::env::{EpisodeSummary, VecEnvironment};
@@ -131,6 +132,9 @@ struct RunState {
     /// it first. (Absent in older checkpoints: false.)
     #[serde(default)]
     eval_pending: bool,
+    /// The run's place in its curriculum (absent without one, and in older checkpoints).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    curriculum: Option<CurriculumState>,
 }
 
 fn metrics_to_array(m: &EvalMetrics) -> [f64; 7] {
@@ -158,13 +162,20 @@ fn metrics_from_array(a: &[f64; 7]) -> EvalMetrics {
 }
 
 struct Run<'a> {
+    /// The run's config as given; `learner.cfg` is the current phase's ([`TrainConfig::phase_config`]).
     cfg: TrainConfig,
+    /// The current phase's training environment.
     choice: EnvChoice,
+    /// The current phase's evaluation environment.
+    eval_choice: EnvChoice,
     out: PathBuf,
     learner: Learner,
     env: Box<dyn VecEnvironment + Send>,
     obs: Vec<f64>,
     state: RunState,
+    /// The columns of train.csv and eval.csv (with the phase columns in a curriculum run).
+    train_header: Vec<&'static str>,
+    eval_header: Vec<&'static str>,
     train_csv: CsvLog,
     eval_csv: CsvLog,
     tensorboard: EventWriter,
@@ -346,11 +357,41 @@ impl Run<'_> {
         self.out.join("checkpoint.safetensors")
     }
 
-    /// Evaluate at the current step; false if a stop request abandoned it (module docs).
+    /// The current phase's advance rule ([`Advance::Never`] without a curriculum).
+    fn rule(&self) -> Advance {
+        match &self.state.curriculum {
+            Some(c) => self.cfg.phases()[c.phase].advance(),
+            None => Advance::Never,
+        }
+    }
+
+    /// The vector step at which the current phase began (0 without a curriculum).
+    fn phase_start(&self) -> u64 {
+        self.state.curriculum.as_ref().map_or(0, CurriculumState::start)
+    }
+
+    /// Whether the periodic evaluation is due at `step` (every `eval.every` steps of the phase).
+    fn eval_due(&self, step: u64) -> bool {
+        let every = self.cfg.eval.every;
+        every > 0 && (step - self.phase_start()) % every == 0
+    }
+
+    /// `row` with the phase columns appended in a curriculum run.
+    fn with_phase(&self, mut row: Vec<String>) -> Vec<String> {
+        if let Some(c) = &self.state.curriculum {
+            row.extend([c.phase.to_string(), c.name.clone()]);
+        }
+        row
+    }
+
+    /// Evaluate at the current step; false if a stop request abandoned it (module docs). An
+    /// evaluation on the phase's schedule counts towards its `success` rule; another one (the
+    /// last of a run, or the one closing a phase) does not, so that a run cut short and resumed
+    /// advances where the uninterrupted one does.
     fn evaluate(&mut self) -> Result<bool> {
         let cfg = &self.cfg;
         let mut inner = self
-            .choice
+            .eval_choice
             .make_vec_env(cfg.ppo.num_envs, cfg.eval.seed, cfg.threads)?;
         let mut env = StopOnRequest {
             env: inner.as_mut(),
@@ -375,17 +416,105 @@ impl Run<'_> {
             return Ok(false);
         }
         let step = self.learner.step;
-        let row = eval_row(step, step * cfg.ppo.num_envs as u64, &m);
+        let row = self.with_phase(eval_row(step, step * cfg.ppo.num_envs as u64, &m));
         self.eval_csv.row(&row)?;
         self.eval_csv.flush()?;
         self.train_csv.flush()?;
-        self.tensorboard.row("eval", EVAL_HEADER, &row)?;
+        self.tensorboard.row("eval", &self.eval_header, &row)?;
         self.observer.on_csv_row("eval.csv", &row);
         self.state.last_eval_step = Some(step);
         self.state.last_eval = Some(metrics_to_array(&m).map(Num));
-        crate::plot::curves::render(&self.out)?;
+        let (rule, due) = (self.rule(), self.eval_due(step));
+        if let Some(c) = self.state.curriculum.as_mut().filter(|_| due) {
+            c.record_eval(rule, m.success_rate);
+        }
+        crate::plot::curves::render_with_phases(&self.out, &self.phase_marks())?;
         self.observer.on_eval(step, &m);
         Ok(true)
+    }
+
+    /// The starts of the phases after the first, for the plots.
+    fn phase_marks(&self) -> Vec<(f64, String)> {
+        let Some(c) = &self.state.curriculum else {
+            return Vec::new();
+        };
+        c.starts
+            .iter()
+            .zip(self.cfg.phases())
+            .skip(1)
+            .map(|(&s, p)| (s as f64, p.name.clone()))
+            .collect()
+    }
+
+    /// After a vector step: the evaluation if `due`, then the end of the phase if its rule says
+    /// so. False if a stop request abandoned an evaluation.
+    fn evaluate_and_advance(&mut self, due: bool) -> Result<bool> {
+        if due && !self.evaluate()? {
+            return Ok(false);
+        }
+        let step = self.learner.step;
+        let over = self
+            .state
+            .curriculum
+            .as_ref()
+            .is_some_and(|c| !c.complete && c.phase_over(self.rule(), step));
+        if !over {
+            return Ok(true);
+        }
+        // Every phase ends with an evaluation of its final policy on its own env.
+        if self.state.last_eval_step != Some(step) && !self.evaluate()? {
+            return Ok(false);
+        }
+        self.next_phase()?;
+        Ok(true)
+    }
+
+    /// Enter the next phase at the current step (module docs of [`super::curriculum`]), or mark
+    /// the curriculum complete after the last.
+    fn next_phase(&mut self) -> Result<()> {
+        let step = self.learner.step;
+        let Some(c) = self.state.curriculum.as_mut() else {
+            return Ok(());
+        };
+        let k = c.phase + 1;
+        if k == self.cfg.phases().len() {
+            c.complete = true;
+            self.observer.on_message(&format!(
+                "curriculum complete at step {step}: the last phase `{}` met its rule",
+                c.name
+            ));
+            return Ok(());
+        }
+        let phase = &self.cfg.phases()[k];
+        let pc = self.cfg.phase_config(k);
+        let choice = EnvChoice::parse(&pc.env)?;
+        let n = self.cfg.ppo.num_envs;
+        let mut env = choice.make_vec_env(n, pc.seed, self.cfg.threads)?;
+        if phase.restart {
+            env.reset_all(&mut self.obs);
+            self.learner.buffer.clear();
+            self.learner.policy_rng = stream(pc.seed, STREAM_POLICY);
+            self.learner.shuffle_rng = stream(pc.seed, STREAM_SHUFFLE);
+        } else {
+            carry_episodes(self.env.as_ref(), env.as_mut(), k)?;
+        }
+        self.eval_choice = pc.eval_env()?;
+        self.learner.cfg = pc;
+        self.choice = choice;
+        self.env = env;
+        // A train.csv row counts the episodes that ended in its own phase.
+        self.state.episodes = EpisodeAccumulator::default();
+        c.enter(&self.cfg, k, step);
+        self.observer.on_message(&format!(
+            "phase {k} `{}` starts at step {step}{}",
+            phase.name,
+            if phase.restart {
+                format!(" (restart: fresh episodes and streams of seed {})", self.learner.cfg.seed)
+            } else {
+                String::new()
+            }
+        ));
+        Ok(())
     }
 
     fn save(&mut self) -> Result<()> {
@@ -409,6 +538,61 @@ impl Run<'_> {
         self.observer.on_checkpoint(step, &path);
         Ok(())
     }
+}
+
+/// Move every env's random stream and episode in flight from `from` into `to`, the envs of phase
+/// `k` (a phase without `restart`).
+fn carry_episodes(from: &dyn VecEnvironment, to: &mut dyn VecEnvironment, k: usize) -> Result<()> {
+    let refuse = |why: String| {
+        Error::invalid(
+            format!("curriculum.phase[{k}].restart"),
+            false,
+            format!(
+                "the episodes in flight cannot go on in this phase's env ({why}); set restart = true to \
+                 start fresh episodes"
+            ),
+        )
+    };
+    let state = from
+        .save_state()
+        .ok_or_else(|| refuse("the env cannot save its state".into()))?;
+    to.load_state(&state).map_err(|e| refuse(e.to_string()))
+}
+
+/// Build one env of every phase (training and evaluation) and check that they all have the
+/// observation and action sizes of the first, and that a phase without `restart` can take over
+/// the episodes of the phase before it. Returns the sizes.
+fn check_phase_envs(cfg: &TrainConfig) -> Result<(usize, usize)> {
+    let first = EnvChoice::parse(&cfg.env)?.make_vec_env(1, cfg.seed, 1)?;
+    let dims = (first.obs_dim(), first.action_dim());
+    let mut prev = first;
+    for k in 0..cfg.phases().len().max(1) {
+        let pc = cfg.phase_config(k);
+        let env = EnvChoice::parse(&pc.env)?.make_vec_env(1, pc.seed, 1)?;
+        let eval = pc.eval_env()?.make_vec_env(1, pc.eval.seed, 1)?;
+        for (what, e) in [("env", &env), ("eval env", &eval)] {
+            if (e.obs_dim(), e.action_dim()) != dims {
+                return Err(Error::invalid(
+                    if cfg.curriculum.is_some() {
+                        format!("curriculum.phase[{k}] {what}")
+                    } else {
+                        "eval.env".into()
+                    },
+                    format!("observation length {}, action length {}", e.obs_dim(), e.action_dim()),
+                    format!(
+                        "every env of a run needs the first's sizes ({}, {}): the policy is shared",
+                        dims.0, dims.1
+                    ),
+                ));
+            }
+        }
+        let mut env = env;
+        if k > 0 && !cfg.phases()[k].restart {
+            carry_episodes(prev.as_ref(), env.as_mut(), k)?;
+        }
+        prev = env;
+    }
+    Ok(dims)
 }
 
 fn init_from(
@@ -467,43 +651,70 @@ fn init_from(
     Ok(())
 }
 
-/// Run (or resume) training as configured (see the module docs).
-pub fn train(
+/// Open the run in `out`: a new one (after `init_from`), or the one its checkpoint continues.
+fn open_run<'a>(
     cfg: &TrainConfig,
     opts: &TrainOptions,
-    observer: &mut dyn TrainObserver,
-) -> Result<TrainSummary> {
-    cfg.validate()?;
-    let t_start = Instant::now();
-    let choice = EnvChoice::parse(&cfg.env)?;
+    (od, na): (usize, usize),
+    observer: &'a mut dyn TrainObserver,
+) -> Result<Run<'a>> {
     let out = opts.out_dir.clone();
-    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
-    let (_lock, unlocked) = lock_run_dir(&out)?;
-    if let Some(w) = unlocked {
-        observer.on_message(&w);
-    }
-    let stale = remove_stale_temporaries(&out)?;
-    if stale > 0 {
-        observer.on_message(&format!(
-            "removed {stale} temporary file(s) left by an interrupted run"
-        ));
-    }
     let ckpt_path = out.join("checkpoint.safetensors");
     let n = cfg.ppo.num_envs;
-    let mut env = choice.make_vec_env(n, cfg.seed, cfg.threads)?;
-    let (od, na) = (env.obs_dim(), env.action_dim());
-    let mut learner = Learner::new(cfg, od, na)?;
-    let mut obs = vec![0.0; n * od];
-    let (state, train_csv, eval_csv);
-    if opts.resume {
+    let ck = if opts.resume {
         if !ckpt_path.exists() {
             return Err(Error::Other(format!(
                 "{}: nothing to resume (no checkpoint.safetensors)",
                 out.display()
             )));
         }
-        let ck = Checkpoint::read(&ckpt_path)?;
-        let diffs = ck.config.resume_differences(cfg);
+        Some(Checkpoint::read(&ckpt_path)?)
+    } else {
+        if ckpt_path.exists() {
+            return Err(Error::Other(format!(
+                "{} already holds a run (checkpoint.safetensors); pass --resume to continue it or choose another --out",
+                out.display()
+            )));
+        }
+        None
+    };
+    let mut state = match &ck {
+        None => RunState {
+            curriculum: CurriculumState::first(cfg),
+            ..RunState::default()
+        },
+        Some(ck) => match serde_json::from_value::<RunState>(ck.meta.run.clone()) {
+            Ok(s) => s,
+            Err(e) => {
+                observer.on_message(&format!(
+                    "the checkpoint's run bookkeeping does not parse ({e}); the episode statistics of the \
+                     next train.csv row start from zero"
+                ));
+                RunState::default()
+            }
+        },
+    };
+    if cfg.curriculum.is_some() && state.curriculum.is_none() {
+        state.curriculum = CurriculumState::first(cfg);
+    }
+    if let Some(c) = state.curriculum.as_ref().filter(|c| c.phase >= cfg.phases().len()) {
+        return Err(Error::Other(format!(
+            "{}: the checkpoint is in phase {} of a curriculum of {} phase(s)",
+            ckpt_path.display(),
+            c.phase,
+            cfg.phases().len()
+        )));
+    }
+    let phase_cfg = cfg.phase_config(state.curriculum.as_ref().map_or(0, |c| c.phase));
+    let choice = EnvChoice::parse(&phase_cfg.env)?;
+    let mut env = choice.make_vec_env(n, phase_cfg.seed, cfg.threads)?;
+    let mut learner = Learner::new(&phase_cfg, od, na)?;
+    let mut obs = vec![0.0; n * od];
+    let header = |base| metrics::header(base, cfg.curriculum.is_some());
+    let (train_header, eval_header) = (header(TRAIN_HEADER), header(EVAL_HEADER));
+    let (train_csv, eval_csv);
+    if let Some(ck) = &ck {
+        let diffs = ck.config.resume_differences(&phase_cfg);
         if !diffs.is_empty() {
             return Err(Error::Other(format!(
                 "{}: the config differs from the checkpoint's in {}; resume with the original config \
@@ -536,7 +747,7 @@ pub fn train(
                 )));
             }
             // Fresh episodes from new streams; the partial rollout belongs to the old ones.
-            let seed = cfg.seed ^ learner.step.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+            let seed = phase_cfg.seed ^ learner.step.wrapping_mul(0x9E37_79B9_7F4A_7C15);
             env = choice.make_vec_env(n, seed, cfg.threads)?;
             env.reset_all(&mut obs);
             observer.on_message(&format!(
@@ -545,16 +756,6 @@ pub fn train(
             ));
             learner.buffer.clear();
         }
-        state = match serde_json::from_value::<RunState>(ck.meta.run.clone()) {
-            Ok(s) => s,
-            Err(e) => {
-                observer.on_message(&format!(
-                    "the checkpoint's run bookkeeping does not parse ({e}); the episode statistics of the \
-                     next train.csv row start from zero"
-                ));
-                RunState::default()
-            }
-        };
         let mut resume_csv = |name: &str, header: &[&str]| -> Result<CsvLog> {
             let (log, torn) = CsvLog::resume(&out.join(name), header, learner.step)?;
             if let Some(row) = torn {
@@ -564,51 +765,72 @@ pub fn train(
             }
             Ok(log)
         };
-        train_csv = resume_csv("train.csv", TRAIN_HEADER)?;
-        eval_csv = resume_csv("eval.csv", EVAL_HEADER)?;
+        train_csv = resume_csv("train.csv", &train_header)?;
+        eval_csv = resume_csv("eval.csv", &eval_header)?;
         if let Some(snap) = snapshot_path(&out, cfg, learner.step).filter(|p| !p.exists()) {
             write_atomic(&snap, ck.bytes())?;
             observer.on_message(&format!("wrote the missing snapshot {}", snap.display()));
         }
         observer.on_message(&format!("resumed {} at step {}", out.display(), learner.step));
     } else {
-        if ckpt_path.exists() {
-            return Err(Error::Other(format!(
-                "{} already holds a run (checkpoint.safetensors); pass --resume to continue it or choose another --out",
-                out.display()
-            )));
-        }
         init_from(cfg, &mut learner, choice.kind_name(), observer)?;
         env.reset_all(&mut obs);
-        state = RunState::default();
-        train_csv = CsvLog::create(&out.join("train.csv"), TRAIN_HEADER)?;
-        eval_csv = CsvLog::create(&out.join("eval.csv"), EVAL_HEADER)?;
+        train_csv = CsvLog::create(&out.join("train.csv"), &train_header)?;
+        eval_csv = CsvLog::create(&out.join("eval.csv"), &eval_header)?;
     }
     write_atomic(&out.join("config.toml"), cfg.to_toml_string()?.as_bytes())?;
     let tensorboard = EventWriter::create(&out)?;
-
-    let start_step = learner.step;
-    let mut run = Run {
+    Ok(Run {
         cfg: cfg.clone(),
+        eval_choice: phase_cfg.eval_env()?,
         choice,
         out,
         learner,
         env,
         obs,
         state,
+        train_header,
+        eval_header,
         train_csv,
         eval_csv,
         tensorboard,
         finished: Vec::with_capacity(4 * n),
         stop: opts.stop.clone(),
         observer,
-    };
+    })
+}
+
+/// Run (or resume) training as configured (see the module docs).
+pub fn train(
+    cfg: &TrainConfig,
+    opts: &TrainOptions,
+    observer: &mut dyn TrainObserver,
+) -> Result<TrainSummary> {
+    cfg.validate()?;
+    let t_start = Instant::now();
+    let dims = check_phase_envs(cfg)?;
+    let out = opts.out_dir.clone();
+    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
+    let (_lock, unlocked) = lock_run_dir(&out)?;
+    if let Some(w) = unlocked {
+        observer.on_message(&w);
+    }
+    let stale = remove_stale_temporaries(&out)?;
+    if stale > 0 {
+        observer.on_message(&format!(
+            "removed {stale} temporary file(s) left by an interrupted run"
+        ));
+    }
+    let n = cfg.ppo.num_envs;
+    let mut run = open_run(cfg, opts, dims, observer)?;
+    let start_step = run.learner.step;
     run.observer.on_start(start_step, cfg.train.total_steps, n);
     let stop = opts.stop.clone();
     // An evaluation abandoned before the checkpoint comes first.
-    let mut stopped = run.state.eval_pending && !run.evaluate()?;
+    let mut stopped = run.state.eval_pending && !run.evaluate_and_advance(true)?;
     let mut last_saved = stopped.then_some(start_step);
-    while !stopped && run.learner.step < cfg.train.total_steps {
+    let complete = |run: &Run| run.state.curriculum.as_ref().is_some_and(|c| c.complete);
+    while !stopped && run.learner.step < cfg.train.total_steps && !complete(&run) {
         if stop.as_ref().is_some_and(|s| s.load(Ordering::SeqCst)) {
             stopped = true;
             break;
@@ -621,20 +843,20 @@ pub fn train(
         }
         let step = run.learner.step;
         if let Some(st) = stats {
-            let row = train_row(
+            let row = run.with_phase(train_row(
                 step,
                 step * n as u64,
                 run.learner.updates,
                 &run.state.episodes,
                 &st,
-            );
+            ));
             run.train_csv.row(&row)?;
-            run.tensorboard.row("train", TRAIN_HEADER, &row)?;
+            run.tensorboard.row("train", &run.train_header, &row)?;
             run.observer.on_csv_row("train.csv", &row);
             run.observer.on_update(step, &st, &run.state.episodes);
             run.state.episodes = EpisodeAccumulator::default();
         }
-        if cfg.eval.every > 0 && step % cfg.eval.every == 0 && !run.evaluate()? {
+        if !run.evaluate_and_advance(run.eval_due(step))? {
             stopped = true;
             break;
         }

@@ -309,12 +309,21 @@ impl VecEnvironment for PointMassVec {
     fn load_state(&mut self, state: &serde_json::Value) -> Result<()> {
         let v: PointMassVec = serde_json::from_value(state.clone())
             .map_err(|e| Error::Other(format!("point-mass env state does not parse: {e}")))?;
-        if v.cfg != self.cfg || v.envs.len() != self.envs.len() {
-            return Err(Error::Other(
-                "saved point-mass env state was built with another config".into(),
-            ));
+        // Another `dim` or `obs_pad` changes the sizes; the other settings may differ (a
+        // curriculum phase takes over the episodes in flight under its own settings).
+        if (v.cfg.dim, v.cfg.obs_pad) != (self.cfg.dim, self.cfg.obs_pad) || v.envs.len() != self.envs.len() {
+            return Err(Error::Other(format!(
+                "saved point-mass env state has {} envs with dim {} and obs_pad {}; this env has {} with \
+                 dim {} and obs_pad {}",
+                v.envs.len(),
+                v.cfg.dim,
+                v.cfg.obs_pad,
+                self.envs.len(),
+                self.cfg.dim,
+                self.cfg.obs_pad
+            )));
         }
-        *self = v;
+        self.envs = v.envs;
         Ok(())
     }
 }
