@@ -17,6 +17,15 @@ Examples:
   flyonic train configs/vtol2d_slow.toml --out runs/vtol2d_slow
   flyonic train configs/quadrotor3d_slow.toml --resume           # continue after Ctrl-C
   flyonic train configs/quadrotor3d_fast.toml                    # curriculum: starts from train.init_from
+  flyonic train configs/vtol2d_curriculum.toml     # slow then fast phase in one run
+
+A config may hold a curriculum: [[curriculum.phase]] entries, each with env/reward overrides
+(env = { phase = \"fast\", fast = { v_min = 5.0 } }), optional ppo = { lr, entropy_weight } and an
+advance rule (steps = N, or success = x with evaluations = k in a row and an optional max_steps). The
+phases run in order into one OUT, continuing weights, ADAM state and observation statistics; the phase
+is recorded in train.csv, eval.csv, the plots and the checkpoint, and --resume continues inside it
+(docs/training.md, \"A curriculum in one run\"). --steps caps the whole run (train.total_steps); the
+phases' own rules are unchanged.
 
 Writes OUT/config.toml, OUT/checkpoint.safetensors (latest, atomic), OUT/checkpoints/step_N.safetensors,
 OUT/train.csv (one row per update), OUT/eval.csv (one row per evaluation) and OUT/plots/*.svg.
@@ -38,7 +47,8 @@ pub struct TrainArgs {
     /// train.checkpoint_every, train.keep_checkpoints, eval.every and threads may change).
     #[arg(long)]
     resume: bool,
-    /// Override train.total_steps (vector steps).
+    /// Override train.total_steps (vector steps; with a curriculum the cap on the whole run, the
+    /// phases' rules unchanged).
     #[arg(long, value_name = "N")]
     steps: Option<u64>,
     /// Override train.init_from (start from this checkpoint).

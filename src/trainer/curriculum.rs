@@ -15,8 +15,9 @@
 //! ```
 //!
 //! A phase's effective config ([`TrainConfig::phase_config`]) is the run's config with the phase's
-//! `env` table merged over the run's `[env]` (a table that names `env` stands alone instead), its
-//! `ppo.lr` / `ppo.entropy_weight` and, for a `restart` phase, its seed. At a phase boundary the
+//! `env` table merged over the run's `[env]` (a table that names `env` stands alone instead) and
+//! over the evaluation env of `eval.env` if there is one, its `ppo.lr` / `ppo.entropy_weight` and,
+//! for a `restart` phase, its seed. At a phase boundary the
 //! weights, ADAM's state and the observation statistics carry on. Without `restart` the
 //! environments are rebuilt for the new phase and every env keeps its random stream and its
 //! episode in flight (which goes on under the new settings), and so do the rollout in progress
@@ -245,6 +246,13 @@ impl TrainConfig {
             return c;
         };
         c.env = overlay(&self.env, p.env.as_ref());
+        // The phase's overrides apply to the evaluation env too: over `eval.env` (itself over the
+        // run's [env]) when they are keys, while a whole env table of the phase takes `eval.env`'s
+        // keys over it. The result is a whole table.
+        c.eval.env = self.eval.env.as_ref().map(|e| match &p.env {
+            Some(pe) if !pe.contains_key("env") => overlay(&overlay(&self.env, Some(e)), Some(pe)),
+            _ => overlay(&c.env, Some(e)),
+        });
         if let Some(o) = p.ppo {
             c.ppo.lr = o.lr.unwrap_or(c.ppo.lr);
             c.ppo.entropy_weight = o.entropy_weight.unwrap_or(c.ppo.entropy_weight);

@@ -1011,6 +1011,7 @@ mod tests {
             last_eval_step: Some(80),
             last_eval: Some([4.0, 0.0, f64::NAN, f64::NAN, f64::NAN, -17.5, 12.25].map(Num)),
             eval_pending: false,
+            curriculum: None,
         };
         let text = serde_json::to_string(&serde_json::to_value(&st).unwrap()).unwrap();
         let back: RunState = serde_json::from_value(serde_json::from_str(&text).unwrap()).unwrap();

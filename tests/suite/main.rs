@@ -10,6 +10,7 @@ mod cases_julia_harness;
 mod cases_non_finite;
 mod cases_roundtrip;
 mod configs_parse;
+mod curriculum;
 mod env_api;
 mod env_bench;
 mod env_fly_cli;
