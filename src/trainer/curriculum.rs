@@ -228,9 +228,7 @@ fn in_field(e: Error, field: &str) -> Error {
 }
 
 fn name_ok(s: &str) -> bool {
-    (1..=32).contains(&s.len())
-        && s.chars()
-            .all(|c| c.is_ascii_alphanumeric() || "_-.+".contains(c))
+    (1..=32).contains(&s.len()) && s.chars().all(|c| c.is_ascii_alphanumeric() || "_-.+".contains(c))
 }
 
 impl TrainConfig {
@@ -457,12 +455,17 @@ restart = true
         assert_eq!(parse(&c.to_toml_string().unwrap()).unwrap(), c);
         // A config without a curriculum writes no [curriculum] and no eval.env (files stay as before).
         let plain = TrainConfig::default().to_toml_string().unwrap();
-        assert!(!plain.contains("curriculum") && !plain.contains("[eval.env]"), "{plain}");
+        assert!(
+            !plain.contains("curriculum") && !plain.contains("[eval.env]"),
+            "{plain}"
+        );
     }
 
     #[test]
     fn an_env_table_naming_env_stands_alone() {
-        let base: toml::Table = toml::from_str("env = \"office\"\nphase = \"fast\"\nwaypoints = { generator = \"horizontal\" }").unwrap();
+        let base: toml::Table =
+            toml::from_str("env = \"office\"\nphase = \"fast\"\nwaypoints = { generator = \"horizontal\" }")
+                .unwrap();
         let patch: toml::Table = toml::from_str("env = \"office\"").unwrap();
         assert_eq!(overlay(&base, Some(&patch)), patch);
         let r: toml::Table = toml::from_str("r_tol = 0.3").unwrap();
@@ -474,22 +477,66 @@ restart = true
     #[test]
     fn invalid_curricula_are_clear_errors() {
         let cases: &[(&str, &str, &[&str])] = &[
-            ("steps = 1000", "[curriculum]\nphase = []", &["curriculum.phase", "at least one"]),
+            (
+                "steps = 1000",
+                "[curriculum]\nphase = []",
+                &["curriculum.phase", "at least one"],
+            ),
             ("steps = 1000", "steps = 0", &["curriculum.phase[1].steps", "≥ 1"]),
-            ("steps = 1000", "success = 1.5", &["curriculum.phase[1].success", "(0, 1]"]),
-            ("steps = 1000", "success = 0.0", &["curriculum.phase[1].success", "(0, 1]"]),
-            ("steps = 1000", "success = 0.9\nevaluations = 0", &["phase[1].evaluations", "≥ 1"]),
-            ("steps = 1000", "success = 0.9\nmax_steps = 0", &["phase[1].max_steps"]),
-            ("steps = 1000", "steps = 5\nsuccess = 0.9", &["phase[1].steps", "not both"]),
-            ("steps = 1000", "steps = 5\nevaluations = 2", &["phase[1].evaluations", "success"]),
+            (
+                "steps = 1000",
+                "success = 1.5",
+                &["curriculum.phase[1].success", "(0, 1]"],
+            ),
+            (
+                "steps = 1000",
+                "success = 0.0",
+                &["curriculum.phase[1].success", "(0, 1]"],
+            ),
+            (
+                "steps = 1000",
+                "success = 0.9\nevaluations = 0",
+                &["phase[1].evaluations", "≥ 1"],
+            ),
+            (
+                "steps = 1000",
+                "success = 0.9\nmax_steps = 0",
+                &["phase[1].max_steps"],
+            ),
+            (
+                "steps = 1000",
+                "steps = 5\nsuccess = 0.9",
+                &["phase[1].steps", "not both"],
+            ),
+            (
+                "steps = 1000",
+                "steps = 5\nevaluations = 2",
+                &["phase[1].evaluations", "success"],
+            ),
             ("steps = 1000", "stepz = 5", &["stepz", "c.toml"]),
             ("steps = 1000", "ppo = { gamma = 0.9 }", &["gamma"]),
-            ("steps = 1000", "ppo = { lr = -1.0 }", &["curriculum.phase[1].ppo.lr"]),
+            (
+                "steps = 1000",
+                "ppo = { lr = -1.0 }",
+                &["curriculum.phase[1].ppo.lr"],
+            ),
             ("steps = 1000", "seed = 3", &["phase[1].seed", "restart"]),
-            ("steps = 1000", "env = { r_tol = -1.0 }", &["curriculum.phase[1].env.r_tol"]),
-            ("steps = 1000", "env = { bogus = 1 }", &["curriculum.phase[1].env", "bogus"]),
+            (
+                "steps = 1000",
+                "env = { r_tol = -1.0 }",
+                &["curriculum.phase[1].env.r_tol"],
+            ),
+            (
+                "steps = 1000",
+                "env = { bogus = 1 }",
+                &["curriculum.phase[1].env", "bogus"],
+            ),
             ("", "steps = 5", &["curriculum.phase[0].steps", "advance rule"]),
-            ("steps = 1000\nrestart = true", "", &["curriculum.phase[0].restart", "first phase"]),
+            (
+                "steps = 1000\nrestart = true",
+                "",
+                &["curriculum.phase[0].restart", "first phase"],
+            ),
         ];
         for (first, second, want) in cases {
             let text = if second.starts_with("[curriculum]") {
@@ -506,7 +553,10 @@ restart = true
         let same = "[env]\nenv = \"quadrotor3d\"\n[[curriculum.phase]]\nname = \"a\"\nsteps = 5\n\
                     [[curriculum.phase]]\nname = \"a\"\n";
         let e = parse(same).unwrap_err().to_string();
-        assert!(e.contains("curriculum.phase[1].name") && e.contains("phase[0]"), "{e}");
+        assert!(
+            e.contains("curriculum.phase[1].name") && e.contains("phase[0]"),
+            "{e}"
+        );
         let bad = "[env]\nenv = \"quadrotor3d\"\n[[curriculum.phase]]\nname = \"a,b\"\n";
         assert!(parse(bad).unwrap_err().to_string().contains("phase[0].name"));
         let no_eval = "[env]\nenv = \"quadrotor3d\"\n[eval]\nevery = 0\n[[curriculum.phase]]\nname = \"a\"\nsuccess = 0.5\n";
@@ -532,12 +582,20 @@ restart = true
             max_steps: Some(1000),
         };
         // 0.95, 0.85 (streak broken), 0.9 (= the threshold counts), 1.0 → over after the fourth.
-        for (rate, streak, over) in [(0.95, 1, false), (0.85, 0, false), (0.9, 1, false), (1.0, 2, true)] {
+        for (rate, streak, over) in [
+            (0.95, 1, false),
+            (0.85, 0, false),
+            (0.9, 1, false),
+            (1.0, 2, true),
+        ] {
             s.record_eval(rule, rate);
             assert_eq!((s.streak, s.phase_over(rule, 200)), (streak, over));
         }
         s.streak = 0;
-        assert!(!s.phase_over(rule, 1099) && s.phase_over(rule, 1100), "max_steps of the phase");
+        assert!(
+            !s.phase_over(rule, 1099) && s.phase_over(rule, 1100),
+            "max_steps of the phase"
+        );
         // A steps rule ignores evaluations.
         s.record_eval(Advance::Steps(5), 1.0);
         assert_eq!(s.streak, 0);

@@ -13,8 +13,12 @@
 //! OUT/tensorboard/events.out.tfevents.* the same scalars for TensorBoard
 //! ```
 //! Each loop iteration is one [`Learner::step`] (one vector step). After it: a `train.csv` row if
-//! an update ran; an evaluation every `eval.every` steps; a checkpoint every
-//! `train.checkpoint_every` steps. A stop request (Ctrl-C) is honoured between steps: the current
+//! an update ran; an evaluation every `eval.every` steps (counted from the start of the current
+//! curriculum phase); the end of the phase if its advance rule says so (an evaluation of its final
+//! policy unless one was just made, then the next phase: [`super::curriculum`]); a checkpoint
+//! every `train.checkpoint_every` steps. A run with a curriculum appends the phase's index and name
+//! to every CSV row and keeps its place in the curriculum in the checkpoint, so a resume goes on
+//! inside the phase it stopped in. A stop request (Ctrl-C) is honoured between steps: the current
 //! step finishes and a checkpoint of exactly that state is written. `resume` restores that state
 //! (networks, ADAM, RNGs, the partial rollout, the environments if they can save their state) and
 //! drops CSV rows written after it, so an interrupted and resumed run writes the same CSV files
@@ -39,9 +43,9 @@
 
 use super::checkpoint::{self, write_atomic, Checkpoint};
 use super::config::{InitLoad, TrainConfig};
+use super::curriculum::{Advance, CurriculumState};
 use super::env_factory::EnvChoice;
 use super::evaluate::{evaluate, EvalMetrics};
-use super::curriculum::{Advance, CurriculumState};
 use super::learner::{stream, Learner, PhaseTimes, STREAM_EVAL, STREAM_POLICY, STREAM_SHUFFLE};
 use super::metrics::{self, eval_row, train_row, CsvLog, EpisodeAccumulator, EVAL_HEADER, TRAIN_HEADER};
 use super::ppo::UpdateStats;
@@ -67,7 +71,8 @@ pub trait TrainObserver {
     /// An evaluation finished at `step`.
     fn on_eval(&mut self, _step: u64, _metrics: &EvalMetrics) {}
     /// A row was appended to `file` (`"train.csv"` with the columns [`TRAIN_HEADER`], or
-    /// `"eval.csv"` with [`EVAL_HEADER`]), as written there.
+    /// `"eval.csv"` with [`EVAL_HEADER`], each followed by [`metrics::PHASE_COLUMNS`] in a run
+    /// with a curriculum), as written there.
     fn on_csv_row(&mut self, _file: &'static str, _row: &[String]) {}
     /// A checkpoint was written.
     fn on_checkpoint(&mut self, _step: u64, _path: &Path) {}
@@ -509,7 +514,10 @@ impl Run<'_> {
             "phase {k} `{}` starts at step {step}{}",
             phase.name,
             if phase.restart {
-                format!(" (restart: fresh episodes and streams of seed {})", self.learner.cfg.seed)
+                format!(
+                    " (restart: fresh episodes and streams of seed {})",
+                    self.learner.cfg.seed
+                )
             } else {
                 String::new()
             }
@@ -578,7 +586,11 @@ fn check_phase_envs(cfg: &TrainConfig) -> Result<(usize, usize)> {
                     } else {
                         "eval.env".into()
                     },
-                    format!("observation length {}, action length {}", e.obs_dim(), e.action_dim()),
+                    format!(
+                        "observation length {}, action length {}",
+                        e.obs_dim(),
+                        e.action_dim()
+                    ),
                     format!(
                         "every env of a run needs the first's sizes ({}, {}): the policy is shared",
                         dims.0, dims.1
@@ -697,7 +709,11 @@ fn open_run<'a>(
     if cfg.curriculum.is_some() && state.curriculum.is_none() {
         state.curriculum = CurriculumState::first(cfg);
     }
-    if let Some(c) = state.curriculum.as_ref().filter(|c| c.phase >= cfg.phases().len()) {
+    if let Some(c) = state
+        .curriculum
+        .as_ref()
+        .filter(|c| c.phase >= cfg.phases().len())
+    {
         return Err(Error::Other(format!(
             "{}: the checkpoint is in phase {} of a curriculum of {} phase(s)",
             ckpt_path.display(),

@@ -3,7 +3,8 @@
 //! a later phase, the phase in the CSV files, plots and checkpoint; the shipped curriculum and
 //! generalisation configs.
 
-use flyonic::env::{EnvKind, Phase, WaypointSource};
+use flyonic::env::config::WaypointSource;
+use flyonic::env::{EnvKind, Phase};
 use flyonic::trainer::checkpoint::Checkpoint;
 use flyonic::trainer::config::{InitLoad, TrainConfig};
 use flyonic::trainer::env_factory::EnvChoice;
@@ -106,7 +107,13 @@ fn standalone_b(init: &Path) -> TrainConfig {
 
 /// Cells with the step-like counters shifted (`step`, `transitions`, and `update` for train.csv)
 /// and the phase columns appended: what the curriculum writes for a row of a standalone run.
-fn shifted(row: &[String], step: u64, transitions: u64, update: Option<u64>, phase: (&str, &str)) -> Vec<String> {
+fn shifted(
+    row: &[String],
+    step: u64,
+    transitions: u64,
+    update: Option<u64>,
+    phase: (&str, &str),
+) -> Vec<String> {
     let mut r = row.to_vec();
     r[0] = (r[0].parse::<u64>().unwrap() + step).to_string();
     r[1] = (r[1].parse::<u64>().unwrap() + transitions).to_string();
@@ -121,7 +128,12 @@ fn shifted(row: &[String], step: u64, transitions: u64, update: Option<u64>, pha
 struct StopAt(u64, Arc<AtomicBool>, Vec<String>);
 
 impl TrainObserver for StopAt {
-    fn on_update(&mut self, step: u64, _: &flyonic::trainer::ppo::UpdateStats, _: &flyonic::trainer::metrics::EpisodeAccumulator) {
+    fn on_update(
+        &mut self,
+        step: u64,
+        _: &flyonic::trainer::ppo::UpdateStats,
+        _: &flyonic::trainer::metrics::EpisodeAccumulator,
+    ) {
         if step == self.0 {
             self.1.store(true, Ordering::SeqCst);
         }
@@ -145,29 +157,54 @@ impl TrainObserver for StopAt {
 fn a_curriculum_equals_its_configs_run_one_after_the_other_and_resumes_exactly_in_a_later_phase() {
     let a = dir("A");
     let sa = train(&parse(TOY), &opts(&a), &mut Silent).unwrap();
-    assert_eq!((sa.steps, sa.updates), (300, 4), "updates at steps 65, 129, 193, 257");
+    assert_eq!(
+        (sa.steps, sa.updates),
+        (300, 4),
+        "updates at steps 65, 129, 193, 257"
+    );
     let b = dir("B");
-    train(&standalone_b(&a.join("checkpoint.safetensors")), &opts(&b), &mut Silent).unwrap();
+    train(
+        &standalone_b(&a.join("checkpoint.safetensors")),
+        &opts(&b),
+        &mut Silent,
+    )
+    .unwrap();
 
     let c = dir("C");
     let mut messages = StopAt(u64::MAX, Arc::new(AtomicBool::new(false)), Vec::new());
     let sc = train(&curriculum(800), &opts(&c), &mut messages).unwrap();
     assert_eq!(sc.steps, 800);
-    for m in ["phase 1 `b` starts at step 300 (restart: fresh episodes and streams of seed 9)", "phase 2 `c` starts at step 500"] {
+    for m in [
+        "phase 1 `b` starts at step 300 (restart: fresh episodes and streams of seed 9)",
+        "phase 2 `c` starts at step 500",
+    ] {
         assert!(messages.2.iter().any(|x| x == m), "{m}: {:?}", messages.2);
     }
     let (ct, ce) = (rows(&c, "train.csv"), rows(&c, "eval.csv"));
     let header = read(&c, "train.csv").lines().next().unwrap().to_string();
     assert!(header.ends_with(",advantage_mean,phase,phase_name"), "{header}");
-    assert!(read(&a, "train.csv").lines().next().unwrap().ends_with(",advantage_mean"));
+    assert!(read(&a, "train.csv")
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with(",advantage_mean"));
     let step = |r: &Vec<String>| r[0].parse::<u64>().unwrap();
 
     // Phase a: A's rows exactly.
-    let expect_a: Vec<Vec<String>> = rows(&a, "train.csv").iter().map(|r| shifted(r, 0, 0, Some(0), ("0", "a"))).collect();
+    let expect_a: Vec<Vec<String>> = rows(&a, "train.csv")
+        .iter()
+        .map(|r| shifted(r, 0, 0, Some(0), ("0", "a")))
+        .collect();
     let got_a: Vec<Vec<String>> = ct.iter().filter(|r| step(r) <= 300).cloned().collect();
     assert_eq!(got_a, expect_a);
-    let expect_ae: Vec<Vec<String>> = rows(&a, "eval.csv").iter().map(|r| shifted(r, 0, 0, None, ("0", "a"))).collect();
-    assert_eq!(ce.iter().filter(|r| step(r) <= 300).cloned().collect::<Vec<_>>(), expect_ae);
+    let expect_ae: Vec<Vec<String>> = rows(&a, "eval.csv")
+        .iter()
+        .map(|r| shifted(r, 0, 0, None, ("0", "a")))
+        .collect();
+    assert_eq!(
+        ce.iter().filter(|r| step(r) <= 300).cloned().collect::<Vec<_>>(),
+        expect_ae
+    );
     // Phase b: B's rows, shifted (updates at 300 + 65, 300 + 129, 300 + 193; evaluations at 300 +
     // 100, 200, the last one also closing the phase).
     let expect_b: Vec<Vec<String>> = rows(&b, "train.csv")
@@ -175,11 +212,24 @@ fn a_curriculum_equals_its_configs_run_one_after_the_other_and_resumes_exactly_i
         .map(|r| shifted(r, 300, 2400, Some(4), ("1", "b")))
         .collect();
     assert_eq!(expect_b.len(), 3);
-    let got_b: Vec<Vec<String>> = ct.iter().filter(|r| (301..=500).contains(&step(r))).cloned().collect();
+    let got_b: Vec<Vec<String>> = ct
+        .iter()
+        .filter(|r| (301..=500).contains(&step(r)))
+        .cloned()
+        .collect();
     assert_eq!(got_b, expect_b);
-    let expect_be: Vec<Vec<String>> = rows(&b, "eval.csv").iter().map(|r| shifted(r, 300, 2400, None, ("1", "b"))).collect();
+    let expect_be: Vec<Vec<String>> = rows(&b, "eval.csv")
+        .iter()
+        .map(|r| shifted(r, 300, 2400, None, ("1", "b")))
+        .collect();
     assert_eq!(expect_be.len(), 2);
-    assert_eq!(ce.iter().filter(|r| (301..=500).contains(&step(r))).cloned().collect::<Vec<_>>(), expect_be);
+    assert_eq!(
+        ce.iter()
+            .filter(|r| (301..=500).contains(&step(r)))
+            .cloned()
+            .collect::<Vec<_>>(),
+        expect_be
+    );
     assert!(ct.iter().filter(|r| step(r) > 500).all(|r| r[18..] == ["2", "c"]));
     // The checkpoint at the end of phase b holds B's final weights; the last one is in phase c.
     let cb = Checkpoint::read(&c.join("checkpoints/step_500.safetensors")).unwrap();
@@ -187,11 +237,17 @@ fn a_curriculum_equals_its_configs_run_one_after_the_other_and_resumes_exactly_i
     assert_eq!(cb.policy().unwrap().net.params, bb.policy().unwrap().net.params);
     let last = Checkpoint::read(&c.join("checkpoint.safetensors")).unwrap();
     let cur = &last.meta.run["curriculum"];
-    assert_eq!((cur["phase"].as_u64(), cur["name"].as_str()), (Some(2), Some("c")));
+    assert_eq!(
+        (cur["phase"].as_u64(), cur["name"].as_str()),
+        (Some(2), Some("c"))
+    );
     assert_eq!(cur["starts"], serde_json::json!([0, 300, 500]));
     // The checkpoint's config is phase c's, so that `flyonic eval` flies phase c's env.
     assert_eq!(last.config.ppo.entropy_weight, 0.0);
-    assert_eq!(last.config.env.get("max_steps").and_then(|v| v.as_integer()), Some(20));
+    assert_eq!(
+        last.config.env.get("max_steps").and_then(|v| v.as_integer()),
+        Some(20)
+    );
     // The plots mark the starts of phases b and c; a run without a curriculum has no marks.
     let svg = read(&c, "plots/success_rate.svg");
     assert_eq!(svg.matches(r#"<line class="marker""#).count(), 2, "{svg}");
@@ -231,8 +287,20 @@ fn a_curriculum_equals_its_configs_run_one_after_the_other_and_resumes_exactly_i
     // Resuming with another curriculum is refused, naming it.
     let mut other = curriculum(900);
     other.curriculum.as_mut().unwrap().phase[2].ppo = None;
-    let e = train(&other, &TrainOptions { resume: true, ..opts(&d) }, &mut Silent).unwrap_err().to_string();
-    assert!(e.contains("curriculum") && e.contains("ppo.entropy_weight"), "{e}");
+    let e = train(
+        &other,
+        &TrainOptions {
+            resume: true,
+            ..opts(&d)
+        },
+        &mut Silent,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("curriculum") && e.contains("ppo.entropy_weight"),
+        "{e}"
+    );
 }
 
 /// Advance by success: phase `learn` ends after the first two evaluations in a row with success ≥
@@ -279,12 +347,28 @@ steps = 150
     assert!(blocked.iter().all(|r| num(r, 3) == 0.0 && r[10] == "blocked"));
     // Phase 2 runs 150 steps and its rule ends the run (no later row).
     assert_eq!(s.steps, t1 + 450);
-    let last: Vec<u64> = ev.iter().filter(|r| r[9] == "2").map(|r| num(r, 0) as u64).collect();
-    assert_eq!(last, vec![t1 + 400, t1 + 450], "on schedule, then closing the phase");
+    let last: Vec<u64> = ev
+        .iter()
+        .filter(|r| r[9] == "2")
+        .map(|r| num(r, 0) as u64)
+        .collect();
+    assert_eq!(
+        last,
+        vec![t1 + 400, t1 + 450],
+        "on schedule, then closing the phase"
+    );
     let ck = Checkpoint::read(&d.join("checkpoint.safetensors")).unwrap();
     assert_eq!(ck.meta.run["curriculum"]["complete"], true);
     // A resume of the finished curriculum does nothing more.
-    let again = train(&cfg, &TrainOptions { resume: true, ..opts(&d) }, &mut Silent).unwrap();
+    let again = train(
+        &cfg,
+        &TrainOptions {
+            resume: true,
+            ..opts(&d)
+        },
+        &mut Silent,
+    )
+    .unwrap();
     assert_eq!((again.steps, again.steps_this_run), (t1 + 450, 0));
 }
 
@@ -335,7 +419,10 @@ fn the_vtol2d_curriculum_is_the_faithful_slow_then_fast_configs() {
         assert_eq!(eff.resume_differences(&alone), Vec::<String>::new(), "{file}");
         assert_eq!(eff, alone, "{file}");
     }
-    assert!(ps[1].restart && ps[1].steps.is_none(), "phase 1 runs to train.total_steps");
+    assert!(
+        ps[1].restart && ps[1].steps.is_none(),
+        "phase 1 runs to train.total_steps"
+    );
     assert_eq!(cur.train.total_steps, 500_000 + 1_500_000);
 }
 
@@ -363,7 +450,10 @@ fn the_improved_3d_curriculum_raises_v_min_slowly() {
 #[test]
 fn the_generalisation_configs_train_on_horizontal_courses_and_evaluate_on_the_office_track() {
     let office = flyonic::env::EnvConfig::office();
-    for name in ["office_generalisation.toml", "office_generalisation_improved.toml"] {
+    for name in [
+        "office_generalisation.toml",
+        "office_generalisation_improved.toml",
+    ] {
         let cfg = shipped(name);
         for k in 0..cfg.phases().len().max(1) {
             let pc = cfg.phase_config(k);
@@ -380,7 +470,11 @@ fn the_generalisation_configs_train_on_horizontal_courses_and_evaluate_on_the_of
             use flyonic::path::Increment::{Constant, Uniform};
             assert_eq!(
                 g.increments,
-                [Uniform { lo: -8.0, hi: 0.0 }, Uniform { lo: -4.0, hi: 4.0 }, Constant(0.0)],
+                [
+                    Uniform { lo: -8.0, hi: 0.0 },
+                    Uniform { lo: -4.0, hi: 4.0 },
+                    Constant(0.0)
+                ],
                 "{name}"
             );
             assert!(!g.flatten_y);
@@ -413,5 +507,8 @@ fn the_generalisation_configs_train_on_horizontal_courses_and_evaluate_on_the_of
 fn train_help_mentions_the_curriculum() {
     let (code, out, _) = super::run_flyonic(&["train", "--help"]);
     assert_eq!(code, Some(0));
-    assert!(out.contains("[[curriculum.phase]]") && out.contains("vtol2d_curriculum.toml"), "{out}");
+    assert!(
+        out.contains("[[curriculum.phase]]") && out.contains("vtol2d_curriculum.toml"),
+        "{out}"
+    );
 }
