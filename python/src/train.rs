@@ -10,7 +10,7 @@
 
 use crate::errors::to_py;
 use crate::evaluate::metrics_dict;
-use flyonic::trainer::metrics::{EVAL_HEADER, TRAIN_HEADER};
+use flyonic::trainer::metrics::{EVAL_HEADER, PHASE_COLUMNS, TRAIN_HEADER};
 use flyonic::trainer::{train as run_training, TrainConfig, TrainObserver, TrainOptions, TrainSummary};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -118,7 +118,8 @@ impl TrainObserver for Forward {
 const COUNTS: &[&str] = &["step", "transitions", "update", "episodes"];
 
 /// A CSV row of `file` as a dict: `kind` ("train" or "eval"), then the columns: the counts
-/// (`step`, `transitions`, `update`, `episodes`) as `int`, the rest as `float` (`NaN` included).
+/// (`step`, `transitions`, `update`, `episodes`, and `phase` in a run with a curriculum) as `int`,
+/// `phase_name` as `str`, the rest as `float` (`NaN` included).
 fn row_dict<'py>(py: Python<'py>, file: &str, values: &[String]) -> PyResult<Bound<'py, PyDict>> {
     let (kind, header) = if file == "eval.csv" {
         ("eval", EVAL_HEADER)
@@ -127,9 +128,10 @@ fn row_dict<'py>(py: Python<'py>, file: &str, values: &[String]) -> PyResult<Bou
     };
     let d = PyDict::new(py);
     d.set_item("kind", kind)?;
-    for (k, v) in header.iter().zip(values) {
-        match (COUNTS.contains(k), v.parse::<u64>()) {
+    for (k, v) in header.iter().chain(PHASE_COLUMNS).zip(values) {
+        match (COUNTS.contains(k) || *k == "phase", v.parse::<u64>()) {
             (true, Ok(i)) => d.set_item(k, i)?,
+            _ if *k == "phase_name" => d.set_item(k, v)?,
             _ => d.set_item(k, v.parse::<f64>().unwrap_or(f64::NAN))?,
         }
     }
