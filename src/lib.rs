@@ -24,6 +24,7 @@ pub mod julia;
 pub mod model;
 pub mod params;
 pub mod path;
+pub mod plan;
 pub mod plot;
 pub mod policy;
 pub mod rotation;
