@@ -21,7 +21,9 @@ Examples:
 
 Metrics (docs/training.md): success rate (every waypoint reached in order), average velocity of the
 successful flights (path length / completion time), average and best completion time of the
-successful flights, mean episode return. Without a success the velocity and times are NaN (null
+successful flights, mean episode return, and the optimality gap: each success's completion time
+over the point-mass lower bound of its course (`flyonic plan`, docs/planning.md; a few ms per
+course), mean and min. Without a success the velocity and times are NaN (null
 in --json). The policy samples its actions, as in the original, unless --deterministic.")]
 pub struct EvalArgs {
     /// A checkpoint written by `flyonic train` (it records the env and config it was trained for).
@@ -85,6 +87,29 @@ fn num(x: f64) -> serde_json::Value {
     }
 }
 
+/// The optimality gap (docs/planning.md) of the flight episodes `eps`: their courses are the
+/// `given` ones (`--trajectories`, flown env by env) or drawn again from the seeded env streams.
+fn optimality_gap(
+    choice: &EnvChoice,
+    given: Option<&[Vec<[f64; 3]>]>,
+    n_envs: usize,
+    seed: u64,
+    eps: &[flyonic::env::EpisodeSummary],
+) -> flyonic::Result<Option<flyonic::plan::gap::Gaps>> {
+    use flyonic::plan::gap;
+    let EnvChoice::Flight(cfg) = choice else {
+        return Ok(None);
+    };
+    let courses = match given {
+        Some(c) => gap::given_course_order(c.len(), n_envs)
+            .into_iter()
+            .map(|i| c[i].iter().map(|p| flyonic::Vec3::from(*p)).collect())
+            .collect(),
+        None => gap::episode_courses(cfg, n_envs, seed, eps.len())?,
+    };
+    gap::gaps(cfg, &courses, eps).map(Some)
+}
+
 /// Run `flyonic eval`.
 pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
     let (Some(policy), None) = (&args.policy, &args.controller) else {
@@ -111,6 +136,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
     let choice = EnvChoice::parse(&table)?;
     let seed = args.seed.unwrap_or(cfg.eval.seed);
     let n = cfg.ppo.num_envs;
+    let mut given = None;
     let (mut env, episodes) = match &args.trajectories {
         Some(path) => {
             if args.episodes.is_some() {
@@ -122,7 +148,9 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
             }
             let courses = read_courses(path)?;
             let k = courses.len();
-            (choice.make_course_env(n, &courses)?, k)
+            let env = choice.make_course_env(n, &courses)?;
+            given = Some(courses);
+            (env, k)
         }
         None => {
             let k = args.episodes.unwrap_or(cfg.eval.episodes);
@@ -146,6 +174,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         &mut rng,
     )?;
     let m = EvalMetrics::from_episodes(&eps);
+    let gap = optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
     if args.json {
         let o = serde_json::json!({
             "episodes": m.episodes,
@@ -155,6 +184,20 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
             "best_completion_time": num(m.best_completion_time),
             "mean_return": num(m.mean_return),
         });
+        let mut o = o;
+        if let Some(g) = &gap {
+            let list = |v: &[Option<f64>]| {
+                v.iter()
+                    .map(|x| x.map_or(serde_json::Value::Null, num))
+                    .collect::<Vec<_>>()
+            };
+            o["optimality_gap"] = serde_json::json!({
+                "mean": num(g.mean),
+                "min": num(g.min),
+                "bound": list(&g.bounds),
+                "gap": list(&g.gaps),
+            });
+        }
         println!("{o}");
     } else {
         println!(
@@ -179,6 +222,17 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         println!("avg completion time   {} s", c(m.avg_completion_time));
         println!("best completion time  {} s", c(m.best_completion_time));
         println!("mean return           {}", c(m.mean_return));
+        if let Some(g) = &gap {
+            let bound = match g.bounds.iter().flatten().next() {
+                Some(b) if g.planned == 1 => format!("point-mass bound {b:.3} s"),
+                _ => format!("point-mass bounds of {} courses", g.planned),
+            };
+            println!(
+                "optimality gap        mean {}, min {} (completion time / {bound})",
+                c(g.mean),
+                c(g.min)
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -10,6 +10,7 @@ mod export;
 mod fly;
 mod parity;
 mod pid;
+mod plan;
 mod replay;
 mod train;
 mod view;
@@ -53,6 +54,8 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Export a trained policy as a C function or an ONNX graph (docs/interop.md).
     Export(export::ExportArgs),
+    /// Lower bound on a course's completion time: the minimum-time point-mass plan (docs/planning.md).
+    Plan(plan::PlanArgs),
     /// Write a self-contained HTML page that shows flights in 3D (play, scrub, telemetry).
     View(view::ViewArgs),
     /// Random search of PID gains for speed on the office track (docs/controller.md).
@@ -73,6 +76,7 @@ pub fn main() -> ExitCode {
         Command::Eval(a) => eval::run(a),
         Command::Export(a) => export::run(a),
         Command::View(a) => view::run(a),
+        Command::Plan(a) => plan::run(a),
         Command::TunePid(a) => pid::tune(a),
     };
     match result {

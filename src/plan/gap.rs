@@ -1,2 +1,132 @@
 //! The optimality gap of `flyonic eval`: each successful episode's completion time over the
-//! point-mass bound of its course.
+//! point-mass bound of its course (docs/planning.md, The optimality gap).
+
+use super::{plan, CourseProblem, PointMass, SearchOptions};
+use crate::env::{env_rng, make_env, EnvConfig, EpisodeSummary};
+use crate::error::{Error, Result};
+use crate::Vec3;
+
+/// The courses `flyonic eval` flies with a vector env of `cfg`, `n_envs` envs and `seed`, in the
+/// order of its episode summaries: env i flies its first `⌊K/N⌋ + [i < K mod N]` episodes, each on
+/// the next course of its own stream [`env_rng`]`(seed, i)`; they are drawn again here by the
+/// env's own reset.
+pub fn episode_courses(cfg: &EnvConfig, n_envs: usize, seed: u64, episodes: usize) -> Result<Vec<Vec<Vec3>>> {
+    let mut env = make_env(cfg)?;
+    let mut courses = Vec::with_capacity(episodes);
+    for i in 0..n_envs {
+        let mut rng = env_rng(seed, i);
+        for _ in 0..episodes / n_envs + usize::from(i < episodes % n_envs) {
+            env.reset(&mut rng)?;
+            courses.push(env.course().points().to_vec());
+        }
+    }
+    Ok(courses)
+}
+
+/// The order in which `flyonic eval --trajectories` reports K given courses flown by
+/// `min(n_envs, K)` envs (env i flies courses i, i + n, i + 2n, …; its episodes come in a block).
+pub fn given_course_order(k: usize, n_envs: usize) -> Vec<usize> {
+    let n = n_envs.min(k).max(1);
+    (0..n).flat_map(|i| (i..k).step_by(n)).collect()
+}
+
+/// Bounds and gaps of one evaluation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gaps {
+    /// Per episode: the bound of its course \[s\] (successes only).
+    pub bounds: Vec<Option<f64>>,
+    /// Per episode: `t_end / bound` (successes only).
+    pub gaps: Vec<Option<f64>>,
+    /// Mean gap over the successes (NaN without one).
+    pub mean: f64,
+    /// Smallest gap (NaN without one).
+    pub min: f64,
+    /// Distinct courses planned.
+    pub planned: usize,
+}
+
+/// `norm_way` of a course (the env's path length: the N − 1 real segments).
+fn path_length(points: &[Vec3]) -> f64 {
+    points[..points.len() - 1]
+        .windows(2)
+        .map(|w| (w[1] - w[0]).norm())
+        .sum()
+}
+
+/// Plan the course of every successful episode (`courses[k]` is the course of `episodes[k]`; equal
+/// courses are planned once) on the env's own step and divide its completion time by the bound.
+/// A course whose path length differs from the episode's is refused (the courses were not the
+/// flown ones).
+pub fn gaps(cfg: &EnvConfig, courses: &[Vec<Vec3>], episodes: &[EpisodeSummary]) -> Result<Gaps> {
+    let pm = PointMass::for_env(cfg)?;
+    let opts = SearchOptions::default();
+    let mut planned: Vec<(&[Vec3], f64)> = Vec::new();
+    let (mut bounds, mut gaps) = (
+        Vec::with_capacity(episodes.len()),
+        Vec::with_capacity(episodes.len()),
+    );
+    for (k, (course, e)) in courses.iter().zip(episodes).enumerate() {
+        let len = path_length(course);
+        if (len - e.path_length).abs() > 1e-9 * len.max(1.0) {
+            return Err(Error::Other(format!(
+                "episode {k}: its path length {} m is not that of the course drawn again for it ({len} m); \
+                 the optimality gap needs the flown courses",
+                e.path_length
+            )));
+        }
+        if !e.success {
+            bounds.push(None);
+            gaps.push(None);
+            continue;
+        }
+        let bound = match planned.iter().find(|(c, _)| *c == course.as_slice()) {
+            Some((_, b)) => *b,
+            None => {
+                let b = plan(&CourseProblem::for_course(cfg, course, 1)?, &pm, &opts)?.time;
+                planned.push((course, b));
+                b
+            }
+        };
+        bounds.push(Some(bound));
+        gaps.push(Some(e.t_end / bound));
+    }
+    let g: Vec<f64> = gaps.iter().flatten().copied().collect();
+    Ok(Gaps {
+        mean: if g.is_empty() {
+            f64::NAN
+        } else {
+            g.iter().sum::<f64>() / g.len() as f64
+        },
+        min: g.iter().copied().reduce(f64::min).unwrap_or(f64::NAN),
+        bounds,
+        gaps,
+        planned: planned.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn given_courses_come_back_env_by_env() {
+        // 5 courses on 2 envs: env 0 flies 0, 2, 4 and env 1 flies 1, 3.
+        assert_eq!(given_course_order(5, 2), vec![0, 2, 4, 1, 3]);
+        assert_eq!(given_course_order(2, 8), vec![0, 1]);
+    }
+
+    #[test]
+    fn the_first_course_of_env_zero_is_the_one_fly_draws() {
+        let cfg = EnvConfig::quadrotor3d();
+        let courses = episode_courses(&cfg, 3, 7, 4).unwrap();
+        let mut env = make_env(&cfg).unwrap();
+        env.reset(&mut env_rng(7, 0)).unwrap();
+        assert_eq!(courses[0], env.course().points());
+        // Env 0 flies two of the four episodes: its second course follows in the same stream.
+        let mut rng = env_rng(7, 0);
+        env.reset(&mut rng).unwrap();
+        env.reset(&mut rng).unwrap();
+        assert_eq!(courses[1], env.course().points());
+        assert_eq!(courses.len(), 4);
+    }
+}
