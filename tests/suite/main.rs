@@ -25,6 +25,7 @@ mod params_toml;
 mod parity_docs;
 mod physics_spec_values;
 mod pid_controller;
+mod plan;
 mod plots;
 mod ppo_transcription;
 mod replay_validation;

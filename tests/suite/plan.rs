@@ -1,0 +1,297 @@
+//! `flyonic plan` and the point-mass bound (src/plan, docs/planning.md).
+
+use super::run_flyonic;
+use flyonic::env::EnvConfig;
+use flyonic::plan::feasibility::Feasibility;
+use flyonic::plan::{plan, CourseProblem, Plan, PointMass, SearchOptions};
+use flyonic::Vec3;
+
+const G: Vec3 = Vec3::new(0.0, 0.0, -9.81);
+
+fn problem(targets: &[Vec3], r_tol: f64, h: f64) -> CourseProblem {
+    CourseProblem {
+        start: Vec3::zeros(),
+        velocity: Vec3::zeros(),
+        targets: targets.to_vec(),
+        r_tol,
+        h,
+    }
+}
+
+fn crazyflie() -> PointMass {
+    PointMass::for_env(&EnvConfig::office()).unwrap()
+}
+
+/// One target from rest, by hand. From rest the displacement after n env steps is
+/// `h²·Σ_{k<n} (n − k)(u_k + g)`, so the reachable positions form the ball of centre
+/// `g·h²n(n+1)/2` and radius `a_max·h²n(n+1)/2` (all u_k equal and along the wanted direction
+/// reach its rim). The fewest steps are the smallest n with
+/// `‖w − g·s/2‖ ≤ a_max·s/2 + r_tol`, `s = h²·n(n+1)`; in continuous time `s = t²`.
+fn steps_by_hand(w: Vec3, a: f64, r: f64, h: f64) -> usize {
+    (1..)
+        .find(|&n| {
+            let s = h * h * (n * (n + 1)) as f64;
+            (w - G * (s / 2.0)).norm() <= a * s / 2.0 + r
+        })
+        .unwrap()
+}
+
+#[test]
+fn one_target_matches_the_hand_derivation() {
+    let pm = crazyflie();
+    let a = pm.accel_max;
+    let h = 0.025;
+    for (w, r) in [
+        (Vec3::new(5.0, 0.0, 0.0), 0.5),
+        (Vec3::new(0.0, -12.0, 0.0), 0.3),
+        (Vec3::new(0.0, 0.0, 4.0), 0.5),
+        (Vec3::new(0.0, 0.0, -3.0), 1.0),
+        (Vec3::new(2.0, 1.0, 6.0), 0.2),
+    ] {
+        let p = plan(&problem(&[w], r, h), &pm, &SearchOptions::default()).unwrap();
+        assert_eq!(p.steps, steps_by_hand(w, a, r, h), "{w:?} r {r}");
+        // The continuous time t_c solves the same condition with s = t²; the Euler step covers
+        // s = t(t + h) ≥ t², so t_c − h ≤ n·h ≤ t_c + h (h of tolerance).
+        let d = w.norm();
+        if w.z == 0.0 {
+            // Horizontal: ending on the axis (the nearest point of the ball) needs
+            // t = √(2(d − r)/a_h), a_h = √(a_max² − g²); sinking within the ball is faster still:
+            // ‖(d, 0, g t²/2)‖ = a_max t²/2 + r.
+            let a_h = (a * a - 9.81 * 9.81).sqrt();
+            let t_axis = (2.0 * (d - r) / a_h).sqrt();
+            // (a² − g²)/4·s² + r·a·s + r² − d² = 0 for s = t²: the positive root.
+            let (qa, qb, qc) = ((a * a - 9.81 * 9.81) / 4.0, r * a, r * r - d * d);
+            let t_c = ((-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa)).sqrt();
+            assert!(t_c < t_axis && t_axis - t_c < 0.01 * t_axis, "{t_c} {t_axis}");
+            assert!((p.time - t_c).abs() <= h && (p.time - t_axis).abs() <= h + 0.01 * t_axis);
+        }
+        if w.x == 0.0 && w.y == 0.0 && w.z > 0.0 {
+            // Straight up: t = √(2(d − r)/(a_max − g)).
+            let t_c = (2.0 * (d - r) / (a - 9.81)).sqrt();
+            assert!((p.time - t_c).abs() <= h, "{} {t_c}", p.time);
+        }
+        check_constraints(&problem(&[w], r, h), &pm, &p);
+    }
+}
+
+/// Recompute the states from the accelerations by the env's update and check every constraint.
+fn check_constraints(prob: &CourseProblem, pm: &PointMass, p: &Plan) {
+    assert_eq!(p.accelerations.len(), p.steps);
+    assert!((p.time - p.steps as f64 * prob.h).abs() < 1e-12);
+    let (mut x, mut v) = (prob.start, prob.velocity);
+    let mut xs = vec![x];
+    for u in &p.accelerations {
+        assert!(u.norm() <= pm.accel_max * (1.0 + 1e-12), "{}", u.norm());
+        if pm.planar {
+            assert_eq!(u.y, 0.0);
+        }
+        v += (u + pm.gravity) * prob.h;
+        x += v * prob.h;
+        xs.push(x);
+    }
+    assert_eq!(*p.passage_steps.last().unwrap(), p.steps);
+    assert!(p.passage_steps.windows(2).all(|w| w[0] < w[1]) && p.passage_steps[0] >= 1);
+    for (&j, t) in p.passage_steps.iter().zip(&prob.targets) {
+        assert!((xs[j] - t).norm() < prob.r_tol, "{j}: {}", (xs[j] - t).norm());
+    }
+    assert!(p.miss_one_step_less >= prob.r_tol * (1.0 - 1e-9));
+}
+
+fn office_problem(substeps: usize) -> CourseProblem {
+    CourseProblem::for_course(&EnvConfig::office(), &flyonic::path::office_track(), substeps).unwrap()
+}
+
+/// The reference lap (tests/data/office_min_time_lap.csv): 107 env steps of the full vehicle,
+/// found by an independent minimum-time optimisation and replayed through the env.
+fn reference_lap() -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/office_min_time_lap.csv"
+    ))
+    .unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn office_bound_is_a_few_percent_below_the_vehicle_optimum_and_below_the_reference_lap() {
+    let pm = crazyflie();
+    let prob = office_problem(1);
+    let p = plan(&prob, &pm, &SearchOptions::default()).unwrap();
+    check_constraints(&prob, &pm, &p);
+    let lap = reference_lap();
+    let lap_time = lap.last().unwrap()[1];
+    assert_eq!(lap.len() - 1, 107);
+    assert!((lap_time - 2.675).abs() < 1e-9);
+    // Within a few percent below the full vehicle's continuous optimum 2.658 s, never above the lap.
+    assert!(
+        p.time <= lap_time && p.time < 2.658 && p.time > 0.96 * 2.658,
+        "{}",
+        p.time
+    );
+    // The lap itself is a point-mass trajectory of the same model: its accelerations
+    // (v_{k+1} − v_k)/Δt minus g stay within a_max, its positions follow x_{k+1} = x_k + Δt·v_{k+1},
+    // and it reaches the targets in order. (The CSV holds 9 significant digits.)
+    let dt = 0.025;
+    let targets = &prob.targets;
+    for w in lap.windows(2) {
+        let (x0, x1) = (
+            Vec3::new(w[0][2], w[0][3], w[0][4]),
+            Vec3::new(w[1][2], w[1][3], w[1][4]),
+        );
+        let (v0, v1) = (
+            Vec3::new(w[0][5], w[0][6], w[0][7]),
+            Vec3::new(w[1][5], w[1][6], w[1][7]),
+        );
+        let u = (v1 - v0) / dt - G;
+        assert!(u.norm() <= pm.accel_max * (1.0 + 1e-5), "{}", u.norm());
+        assert!((x1 - x0 - v1 * dt).norm() < 1e-6);
+        let reached = w[1][16] as usize;
+        if reached > w[0][16] as usize {
+            assert!((x1 - targets[reached - 2]).norm() < 0.5);
+        }
+    }
+    assert_eq!(lap.last().unwrap()[16] as usize, 9);
+}
+
+#[test]
+fn finer_steps_approach_the_continuous_point_mass_time() {
+    // The independent continuous-time point-mass optimum is 2.604 s; on h = Δt/2 the bound lies
+    // within h of it, and below the vehicle's 2.658 s.
+    let pm = crazyflie();
+    let p = plan(&office_problem(2), &pm, &SearchOptions::default()).unwrap();
+    assert!(
+        (p.time - 2.604).abs() <= 0.0125 + 1e-9 && p.time < 2.658,
+        "{}",
+        p.time
+    );
+    check_constraints(&office_problem(2), &pm, &p);
+}
+
+#[test]
+fn a_larger_r_tol_never_gives_a_longer_bound() {
+    let pm = crazyflie();
+    let targets = [
+        Vec3::new(3.0, 1.0, 1.5),
+        Vec3::new(5.0, -2.0, 2.5),
+        Vec3::new(4.0, -5.0, 4.0),
+    ];
+    let mut last = f64::INFINITY;
+    for r in [0.2, 0.35, 0.5, 0.8, 1.2] {
+        let p = plan(&problem(&targets, r, 0.025), &pm, &SearchOptions::default()).unwrap();
+        assert!(p.time <= last, "r_tol {r}: {} after {last}", p.time);
+        last = p.time;
+    }
+}
+
+#[test]
+fn no_passage_steps_work_with_one_step_less() {
+    // Two targets: every j_1 < n − 1 for n − 1 steps is certified infeasible or at least no
+    // better than r_tol, so the search's local choice of passages is the global one here.
+    let pm = crazyflie();
+    let prob = problem(&[Vec3::new(3.0, 1.0, 1.0), Vec3::new(5.0, -2.0, 2.0)], 0.5, 0.025);
+    let p = plan(&prob, &pm, &SearchOptions::default()).unwrap();
+    let n = p.steps - 1;
+    let mut f = Feasibility::new(&prob, &pm);
+    for j in 1..n {
+        f.set_passages(&[j, n]);
+        let b = f.solve(prob.r_tol, 1e-7, 200_000);
+        assert!(b.lower <= b.upper + 1e-12);
+        assert!(b.upper >= prob.r_tol, "j_1 = {j}: {b:?}");
+    }
+}
+
+#[test]
+fn bad_input_is_refused_with_the_field() {
+    let pm = crazyflie();
+    let opts = SearchOptions::default();
+    let cases: [(CourseProblem, &str); 4] = [
+        (problem(&[], 0.5, 0.025), "targets"),
+        (
+            problem(&[Vec3::new(f64::NAN, 0.0, 0.0)], 0.5, 0.025),
+            "targets[0][0]",
+        ),
+        (problem(&[Vec3::new(1.0, 0.0, 0.0)], 0.0, 0.025), "r_tol"),
+        (problem(&[Vec3::new(1.0, 0.0, 0.0)], -1.0, 0.025), "r_tol"),
+    ];
+    for (prob, field) in cases {
+        let e = plan(&prob, &pm, &opts).unwrap_err().to_string();
+        assert!(e.contains(field), "{field}: {e}");
+    }
+    let two = [Vec3::zeros(), Vec3::new(1.0, 0.0, 0.0)];
+    let e = CourseProblem::for_course(&EnvConfig::office(), &two, 1)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("course") && e.contains("2 points"), "{e}");
+    let e = PointMass::new(5.0, G, false).unwrap_err().to_string();
+    assert!(e.contains("accel_max") && e.contains("cannot lift off"), "{e}");
+}
+
+fn temp_toml(name: &str, text: &str) -> std::path::PathBuf {
+    let p = std::env::temp_dir().join(format!("flyonic-plan-{}-{name}.toml", std::process::id()));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn cli_prints_the_bound_writes_files_and_refuses_bad_courses() {
+    let out = std::env::temp_dir().join(format!("flyonic-plan-out-{}", std::process::id()));
+    let (code, stdout, stderr) = run_flyonic(&["plan", "office", "--out", out.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let line = stdout.lines().find(|l| l.starts_with("bound")).unwrap();
+    let t: f64 = line.split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!(t <= 2.675 && t > 0.96 * 2.658, "{line}");
+    let csv = std::fs::read_to_string(out.join("plan.csv")).unwrap();
+    // Header plus the reset state plus one row per step.
+    assert_eq!(csv.lines().count(), 2 + (t / 0.025).round() as usize);
+    assert!(std::fs::read_to_string(out.join("plan.svg"))
+        .unwrap()
+        .starts_with("<svg"));
+    std::fs::remove_dir_all(&out).unwrap();
+    // A random course: the seed picks the course `flyonic fly --seed` flies.
+    let (code, a, _) = run_flyonic(&["plan", "quadrotor3d", "--seed", "3"]);
+    let (_, b, _) = run_flyonic(&["plan", "quadrotor3d", "--seed", "4"]);
+    assert_eq!(code, Some(0));
+    assert!(a.contains("seed 3") && a.lines().nth(2) != b.lines().nth(2));
+    for (name, text, needle) in [
+        (
+            "weak",
+            "env = \"quadrotor3d\"\ngravity = [0.0, 0.0, -30.0]\n",
+            "cannot lift off",
+        ),
+        (
+            "one",
+            "env = \"quadrotor3d\"\nnum_waypoints = 1\n",
+            "num_waypoints",
+        ),
+        ("rtol", "env = \"office\"\nr_tol = 0.0\n", "r_tol"),
+    ] {
+        let f = temp_toml(name, text);
+        let (code, _, stderr) = run_flyonic(&["plan", f.to_str().unwrap()]);
+        std::fs::remove_file(&f).unwrap();
+        assert_eq!(code, Some(1), "{name}");
+        assert!(stderr.contains(needle), "{name}: {stderr}");
+    }
+}
+
+#[test]
+fn eval_reports_the_gap_of_each_success() {
+    let (code, stdout, stderr) = run_flyonic(&[
+        "eval",
+        "results/office_fast_time_penalty/checkpoint.safetensors",
+        "--deterministic",
+        "--episodes",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let o: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let g = &o["optimality_gap"];
+    let t = o["avg_completion_time"].as_f64().unwrap();
+    let bound = g["bound"][0].as_f64().unwrap();
+    assert!(bound <= t && bound <= 2.675);
+    assert!((g["gap"][0].as_f64().unwrap() - t / bound).abs() < 1e-12);
+    assert!((g["mean"].as_f64().unwrap() - t / bound).abs() < 1e-12);
+}
