@@ -57,7 +57,7 @@ impl PointMass {
     /// The relaxation of the vehicle of `cfg` (docs/planning.md, The point mass):
     /// Crazyflie (quadrotor3d, office): `T_max = ‖F_B‖` of `crazyflie_model` with all four motors
     /// at the largest effective action (PWM 65535), `m` its mass, so with the corrected
-    /// coefficients `a_max = 4·(a·65535² + b·65535 + c)/0.028 = 22.82 m/s²` (thrust-to-weight
+    /// coefficients `a_max = 4·(a·65535² + b·65535 + c)/0.028 = 22.816 m/s²` (thrust-to-weight
     /// 2.33); vtol2d: `T_max = 2·f_max = 2.4 N`, `m = 0.150 kg`, in the x–z plane (the wing's lift
     /// is not covered, see docs/planning.md).
     pub fn for_env(cfg: &EnvConfig) -> Result<Self> {
@@ -166,10 +166,10 @@ mod tests {
     #[test]
     fn crazyflie_and_tailsitter_limits() {
         // Corrected set: per motor 2.130295e-11·65535² + 1.032633e-6·65535 + 5.48456e-4
-        // = 0.0914918 + 0.0676736 + 0.0005485 = 0.1597139 N; four motors 0.6388556 N over 0.028 kg.
+        // = 0.0914927 + 0.0676736 + 0.0005485 = 0.1597147 N; four motors 0.6388590 N over 0.028 kg.
         let pm = PointMass::for_env(&EnvConfig::office()).unwrap();
         assert!(
-            (pm.accel_max - 0.6388556 / 0.028).abs() < 1e-4,
+            (pm.accel_max - 0.6388590 / 0.028).abs() < 1e-4,
             "{}",
             pm.accel_max
         );

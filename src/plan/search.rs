@@ -67,8 +67,7 @@ impl Search<'_> {
     fn solve(&mut self, steps: &[usize]) -> Bounds {
         self.solves += 1;
         self.solver.set_passages(steps);
-        let b = self.solver.solve(self.goal, self.tol, self.opts.max_iterations);
-        b
+        self.solver.solve(self.goal, self.tol, self.opts.max_iterations)
     }
 
     /// Pattern search on the passage steps for a fixed `n = steps[M−1]`: the best steps, their
