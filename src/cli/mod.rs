@@ -25,6 +25,7 @@ mod view;
 ///   flyonic train configs/quadrotor3d_slow.toml    the faithful paper setup (40 M vector steps, ~3 h)
 ///   flyonic train configs/quadrotor3d_fast.toml    then the fast phase, starting from the slow checkpoint
 ///   flyonic fly --env quadrotor3d --controller hover --out runs/hover     (CSV, JSON, SVG plot)
+///   flyonic plan office                            the point-mass lower bound on the lap (2.600 s)
 ///   flyonic replay validation/*.json               check the physics against the reference cases
 ///   flyonic bench                                  measure simulator and training speed
 ///
