@@ -58,6 +58,13 @@ fn path_length(points: &[Vec3]) -> f64 {
 /// A course whose path length differs from the episode's is refused (the courses were not the
 /// flown ones).
 pub fn gaps(cfg: &EnvConfig, courses: &[Vec<Vec3>], episodes: &[EpisodeSummary]) -> Result<Gaps> {
+    if courses.len() != episodes.len() {
+        return Err(Error::Other(format!(
+            "{} courses for {} episodes: the optimality gap needs the course of every episode",
+            courses.len(),
+            episodes.len()
+        )));
+    }
     let pm = PointMass::for_env(cfg)?;
     let opts = SearchOptions::default();
     let mut planned: Vec<(&[Vec3], f64)> = Vec::new();

@@ -295,3 +295,50 @@ fn eval_reports_the_gap_of_each_success() {
     assert!((g["gap"][0].as_f64().unwrap() - t / bound).abs() < 1e-12);
     assert!((g["mean"].as_f64().unwrap() - t / bound).abs() < 1e-12);
 }
+
+#[test]
+fn eval_matches_given_courses_to_their_episodes() {
+    // Three courses of different lengths on more envs than courses: the report pairs each episode
+    // with its own course (a mismatch of path lengths would be refused).
+    let courses = serde_json::json!([
+        [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.5, 1.5],
+            [2.0, -0.5, 3.0],
+            [2.5, 0.0, 4.0],
+            [3.0, 0.0, 5.0]
+        ],
+        [
+            [0.0, 0.0, 0.0],
+            [-1.5, 1.0, 1.0],
+            [-2.5, 2.5, 2.0],
+            [-2.0, 4.0, 3.5],
+            [-2.0, 5.0, 4.0]
+        ],
+        [
+            [0.0, 0.0, 0.0],
+            [0.5, -2.0, 2.0],
+            [2.0, -3.0, 4.5],
+            [4.0, -3.5, 5.5],
+            [5.0, -4.0, 6.0]
+        ]
+    ]);
+    let f = std::env::temp_dir().join(format!("flyonic-plan-courses-{}.json", std::process::id()));
+    std::fs::write(&f, courses.to_string()).unwrap();
+    let (code, stdout, stderr) = run_flyonic(&[
+        "eval",
+        "results/quadrotor3d_fast_improved/checkpoint.safetensors",
+        "--deterministic",
+        "--trajectories",
+        f.to_str().unwrap(),
+        "--json",
+    ]);
+    std::fs::remove_file(&f).unwrap();
+    assert_eq!(code, Some(0), "{stderr}");
+    let o: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let bounds = o["optimality_gap"]["bound"].as_array().unwrap();
+    assert_eq!(bounds.len(), 3);
+    for b in bounds.iter().filter_map(|b| b.as_f64()) {
+        assert!(b > 0.5 && b < 3.0, "{b}");
+    }
+}
