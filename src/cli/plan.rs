@@ -144,7 +144,7 @@ fn to_csv(p: &Plan) -> String {
 }
 
 /// The plan in the shape of a flown episode, for the trajectory plot (identity attitude, the
-/// thrust acceleration as the "action").
+/// thrust acceleration as the "action", no reward: the footer's return is 0).
 fn as_trajectory(cfg: &EnvConfig, points: &[Vec3], p: &Plan, seed: u64) -> flyonic::Result<Trajectory> {
     let mut course = Course::default();
     course.load(points.len() - 1, points, "course")?;
@@ -190,7 +190,7 @@ fn as_trajectory(cfg: &EnvConfig, points: &[Vec3], p: &Plan, seed: u64) -> flyon
         waypoints: points.iter().map(arr).collect(),
         path_length: course.norm_way(),
         points: states.collect(),
-        end: None,
+        end: Some(flyonic::env::EndReason::Success),
         episode_return: 0.0,
         success: true,
         completion_time: Some(p.time),
