@@ -10,6 +10,7 @@ mod export;
 mod fly;
 mod parity;
 mod pid;
+mod plan;
 mod replay;
 mod train;
 mod view;
@@ -24,6 +25,7 @@ mod view;
 ///   flyonic train configs/quadrotor3d_slow.toml    the faithful paper setup (40 M vector steps, ~3 h)
 ///   flyonic train configs/quadrotor3d_fast.toml    then the fast phase, starting from the slow checkpoint
 ///   flyonic fly --env quadrotor3d --controller hover --out runs/hover     (CSV, JSON, SVG plot)
+///   flyonic plan office                            the point-mass lower bound on the lap (2.600 s)
 ///   flyonic replay validation/*.json               check the physics against the reference cases
 ///   flyonic bench                                  measure simulator and training speed
 ///
@@ -53,6 +55,8 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Export a trained policy as a C function or an ONNX graph (docs/interop.md).
     Export(export::ExportArgs),
+    /// Lower bound on a course's completion time: the minimum-time point-mass plan (docs/planning.md).
+    Plan(plan::PlanArgs),
     /// Write a self-contained HTML page that shows flights in 3D (play, scrub, telemetry).
     View(view::ViewArgs),
     /// Random search of PID gains for speed on the office track (docs/controller.md).
@@ -73,6 +77,7 @@ pub fn main() -> ExitCode {
         Command::Eval(a) => eval::run(a),
         Command::Export(a) => export::run(a),
         Command::View(a) => view::run(a),
+        Command::Plan(a) => plan::run(a),
         Command::TunePid(a) => pid::tune(a),
     };
     match result {
