@@ -116,6 +116,18 @@ impl Body {
     pub fn rotation_damping(&self) -> &Vec3 {
         &self.rotation_damping
     }
+
+    /// The body with `m·s_m`, `J·s_J` (so `J⁻¹·(1/s_J)`) and `D·s_D`, for domain randomisation
+    /// (docs/environments.md, Domain randomisation). The scales must be finite, `s_m, s_J > 0` and
+    /// `s_D ≥ 0` (the env config validates them), which keeps the body valid.
+    pub fn scaled(&self, mass: f64, inertia: f64, damping: f64) -> Body {
+        Body {
+            mass: self.mass * mass,
+            inertia: self.inertia * inertia,
+            inertia_inv: self.inertia_inv * (1.0 / inertia),
+            rotation_damping: self.rotation_damping * damping,
+        }
+    }
 }
 
 fn rows(m: &Mat3) -> [[f64; 3]; 3] {

@@ -3,6 +3,7 @@
 
 use super::config::{EnvConfig, EnvKind};
 use super::course::Course;
+use super::dynamics::Scales;
 use super::termination::EndReason;
 use crate::error::Result;
 use crate::integrate::RigidBodyState;
@@ -149,4 +150,9 @@ pub trait Environment: Send {
     /// The projected point φ of the last step (after reset: of the start position; the original
     /// leaves (0, 0, 0) there, which nothing reads).
     fn projected(&self) -> Vec3;
+    /// The parameter scales drawn for this episode, when the config randomises any
+    /// (docs/environments.md, Domain randomisation). Default: `None`.
+    fn drawn(&self) -> Option<Scales> {
+        None
+    }
 }

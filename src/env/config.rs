@@ -28,6 +28,7 @@
 //! position = [0.0, 0.0, 0.0]   # or "first_waypoint"
 //! ```
 
+use super::dynamics::{Delay, Motor, Noise, Randomize};
 use crate::error::{Error, Result};
 use crate::integrate::{RotationCoefficients, GRAVITY_W};
 use crate::params::Coefficients;
@@ -475,6 +476,19 @@ pub struct EnvConfig {
     /// reward of every step, so that each step an episode lasts costs this much. `≥ 0`.
     #[serde(default)]
     pub time_penalty: f64,
+    /// Domain randomisation, off by default (`None`; an empty table draws nothing): per-episode
+    /// scales of the model's nominal values (docs/environments.md, Domain randomisation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomize: Option<Randomize>,
+    /// Observation and action noise, off by default (docs/environments.md, Observation and action noise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<Noise>,
+    /// First-order motor model, off by default (docs/environments.md, Motor dynamics).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor: Option<Motor>,
+    /// Action delay, off by default (docs/environments.md, Action delay).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delay: Option<Delay>,
 }
 
 impl EnvConfig {
@@ -505,6 +519,10 @@ impl EnvConfig {
             rotation_coefficients: RotationCoefficients::Series,
             crash_penalty: 0.0,
             time_penalty: 0.0,
+            randomize: None,
+            noise: None,
+            motor: None,
+            delay: None,
         }
     }
 
@@ -710,6 +728,12 @@ impl EnvConfig {
                 crate::error::ensure_finite(&format!("initial.rotation[{i}][{j}]"), *v)?;
             }
         }
+        super::dynamics::validate(
+            self.env,
+            self.randomize.as_ref(),
+            self.noise.as_ref(),
+            self.motor.as_ref(),
+        )?;
         let r = init.rotation_matrix();
         let err = crate::rotation::orthonormality_error(&r);
         if err > 1e-9 || r.determinant() <= 0.0 {

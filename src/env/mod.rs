@@ -7,11 +7,13 @@
 //! Gymnasium-style [`Environment`]) or [`make_vec_env`] (N envs with auto-reset,
 //! [`VecEnvironment`]).
 
+pub mod actuation;
 pub mod api;
 pub mod bench;
 pub mod config;
 pub mod controller;
 pub mod course;
+pub mod dynamics;
 pub mod observation;
 pub mod quadrotor3d;
 pub mod reward;

@@ -6,11 +6,12 @@
 use super::api::BoxSpace;
 use super::config::{EnvConfig, EnvKind, NextNextAfterLast};
 use super::course::Course;
+use super::dynamics::{MotorInput, Scales};
 use super::observation::{self, OBS_DIM_3D};
-use super::waypoint_env::{expect_kind, Vehicle, WaypointEnv};
+use super::waypoint_env::{expect_kind, ObsLayout, Vehicle, WaypointEnv};
 use crate::error::Result;
 use crate::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
-use crate::model::crazyflie_model;
+use crate::model::{crazyflie_model, crazyflie_wrench, rotor_thrust};
 use crate::params::CrazyflieParams;
 use crate::Vec3;
 
@@ -100,6 +101,68 @@ impl Vehicle for Quadrotor {
     #[inline]
     fn observe(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last: NextNextAfterLast) {
         observation::write_3d(obs, s, course, after_last);
+    }
+
+    const OBS_LAYOUT: ObsLayout = ObsLayout {
+        position: 0..3,
+        target: 15..18,
+        attitude: 3..9,
+        velocity: 9..12,
+        rate: 12..15,
+    };
+
+    /// `m·s_m`, `J·s_J`, `D·s_D`, `arm·s_arm`, `κ·s_Q` and `d·s_Q`.
+    fn scaled(&self, s: &Scales) -> Self {
+        let mut p = self.params.clone();
+        p.body = p.body.scaled(s.mass, s.inertia, s.rotation_damping);
+        p.thrust.arm *= s.arm;
+        p.thrust.torque_per_thrust *= s.rotor_torque;
+        p.thrust.d *= s.rotor_torque;
+        Quadrotor { params: p }
+    }
+
+    /// [`Quadrotor::hover_action`] on every motor.
+    fn hover_action(&self, gravity: f64, action: &mut [f64]) {
+        action[..4].fill(Quadrotor::hover_action(self, gravity));
+    }
+
+    /// `p_i = clamp(22000·a_i, 0, pwm_max)`, or the thrust `T(p_i)` of it.
+    #[inline]
+    fn actuator_target(&self, action: &[f64], input: MotorInput, u: &mut [f64; 4]) {
+        let k = &self.params.thrust;
+        for i in 0..4 {
+            let pwm = action[i] * PWM_PER_ACTION;
+            u[i] = match input {
+                MotorInput::Thrust => rotor_thrust(pwm, k),
+                MotorInput::Pwm => crate::model::clamp(pwm, 0.0, k.pwm_max),
+            };
+        }
+    }
+
+    /// `T_i = s_T·m_i` (thrust) or `s_T·T(m_i)` (PWM), then [`crazyflie_wrench`] and
+    /// `rigid_body_simple`.
+    #[inline]
+    fn advance_actuated(
+        &self,
+        m: &[f64; 4],
+        input: MotorInput,
+        thrust_scale: f64,
+        from: &mut RigidBodyState,
+        to: &mut RigidBodyState,
+        dt: f64,
+        opt: &SimpleOptions,
+    ) {
+        let k = &self.params.thrust;
+        let mut thrust = [0.0; 4];
+        for i in 0..4 {
+            thrust[i] = thrust_scale
+                * match input {
+                    MotorInput::Thrust => m[i],
+                    MotorInput::Pwm => rotor_thrust(m[i], k),
+                };
+        }
+        let w = crazyflie_wrench(&thrust, k);
+        *to = rigid_body_simple(&w, from, dt, &self.params.body, opt);
     }
 }
 

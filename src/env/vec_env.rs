@@ -127,6 +127,7 @@ impl<V: Vehicle> Envs<V> {
                     path_length: info.path_length,
                     truncated: r.truncated,
                     end_reason: r.end,
+                    drawn: slot.env.drawn(),
                 });
                 slot.final_obs.copy_from_slice(slot.env.obs());
                 slot.final_info = Some(info);

@@ -65,4 +65,7 @@ pub struct EpisodeSummary {
     pub truncated: bool,
     /// Why it ended (added by the env helper; `None` only for summaries built elsewhere).
     pub end_reason: Option<crate::env::termination::EndReason>,
+    /// The parameter scales drawn for the episode, when the env randomises any (docs/environments.md,
+    /// Domain randomisation).
+    pub drawn: Option<crate::env::dynamics::Scales>,
 }

@@ -7,11 +7,12 @@
 use super::api::BoxSpace;
 use super::config::{EnvConfig, EnvKind, NextNextAfterLast};
 use super::course::Course;
+use super::dynamics::{MotorInput, Scales};
 use super::observation::{self, OBS_DIM_2D};
-use super::waypoint_env::{expect_kind, Vehicle, WaypointEnv};
+use super::waypoint_env::{expect_kind, ObsLayout, Vehicle, WaypointEnv};
 use crate::error::Result;
 use crate::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
-use crate::model::{add_wind, vtol_model};
+use crate::model::{add_wind, clamp_actuators, vtol_wrench};
 use crate::params::VtolParams;
 use crate::Vec3;
 
@@ -72,15 +73,8 @@ impl Vehicle for PlanarTailsitter {
         dt: f64,
         opt: &SimpleOptions,
     ) {
-        let v_in_wind = add_wind(&s.v_b, &s.r_w, &Vec3::zeros());
-        let mut w = vtol_model(&v_in_wind, &[action[0], action[1], 0.0, 0.0], &self.params);
-        w.force_b.z = 0.0;
-        s.v_b.z = 0.0;
-        w.torque_b.x = 0.0;
-        w.torque_b.y = 0.0;
-        s.omega_b.x = 0.0;
-        s.omega_b.y = 0.0;
-        *to = rigid_body_simple(&w, s, dt, &self.params.body, opt);
+        let a = clamp_actuators(&[action[0], action[1], 0.0, 0.0], &self.params);
+        self.integrate(&a, s, to, dt, opt);
     }
 
     /// `|ω_B,z|` (the 2D notebook's `norm(ω_B[3])`).
@@ -92,6 +86,74 @@ impl Vehicle for PlanarTailsitter {
     #[inline]
     fn observe(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last: NextNextAfterLast) {
         observation::write_2d(obs, s, course, after_last);
+    }
+
+    const OBS_LAYOUT: ObsLayout = ObsLayout {
+        position: 0..2,
+        target: 7..9,
+        attitude: 2..4,
+        velocity: 4..6,
+        rate: 6..7,
+    };
+
+    /// `m·s_m`, `J·s_J` and the propeller offset `l·s_arm` (the config refuses the other scales
+    /// but thrust, which [`Vehicle::advance_actuated`] applies).
+    fn scaled(&self, s: &Scales) -> Self {
+        let mut p = self.params.clone();
+        p.body = p.body.scaled(s.mass, s.inertia, 1.0);
+        p.prop_distance *= s.arm;
+        PlanarTailsitter { params: p }
+    }
+
+    /// [`PlanarTailsitter::hover_thrust`] on both rotors.
+    fn hover_action(&self, gravity: f64, action: &mut [f64]) {
+        action[..2].fill(self.hover_thrust(gravity));
+    }
+
+    /// `f = clamp(a, f_min, f_max)` for both rotors (thrust only: the config refuses PWM).
+    #[inline]
+    fn actuator_target(&self, action: &[f64], _input: MotorInput, u: &mut [f64; 4]) {
+        *u = clamp_actuators(&[action[0], action[1], 0.0, 0.0], &self.params);
+    }
+
+    /// The rotor forces `s_T·m_r`, `s_T·m_l` (already inside the limits, not clamped again),
+    /// then as [`Vehicle::advance`].
+    #[inline]
+    fn advance_actuated(
+        &self,
+        m: &[f64; 4],
+        _input: MotorInput,
+        thrust_scale: f64,
+        from: &mut RigidBodyState,
+        to: &mut RigidBodyState,
+        dt: f64,
+        opt: &SimpleOptions,
+    ) {
+        let a = [thrust_scale * m[0], thrust_scale * m[1], 0.0, 0.0];
+        self.integrate(&a, from, to, dt, opt);
+    }
+}
+
+impl PlanarTailsitter {
+    /// The step of [`Vehicle::advance`] from the clamped actuators `a`.
+    #[inline(always)]
+    fn integrate(
+        &self,
+        a: &[f64; 4],
+        s: &mut RigidBodyState,
+        to: &mut RigidBodyState,
+        dt: f64,
+        opt: &SimpleOptions,
+    ) {
+        let v_in_wind = add_wind(&s.v_b, &s.r_w, &Vec3::zeros());
+        let mut w = vtol_wrench(&v_in_wind, a, &self.params);
+        w.force_b.z = 0.0;
+        s.v_b.z = 0.0;
+        w.torque_b.x = 0.0;
+        w.torque_b.y = 0.0;
+        s.omega_b.x = 0.0;
+        s.omega_b.y = 0.0;
+        *to = rigid_body_simple(&w, s, dt, &self.params.body, opt);
     }
 }
 

@@ -2,9 +2,11 @@
 //! order, observation, termination and reward of docs/environments.md. The vehicle
 //! (force model, planar restriction, observation layout, thresholds) is the type parameter.
 
+use super::actuation::Actuation;
 use super::api::{BoxSpace, EnvSpec, Environment, Step, StepInfo};
 use super::config::{EnvConfig, EnvKind, NextNextAfterLast, StartPosition, WaypointSource};
 use super::course::{Course, Projection};
+use super::dynamics::{MotorInput, Scales};
 use super::reward::{self, RewardInputs, RewardParams};
 use super::termination::{self, EndReason, Limits, TerminationInputs};
 use crate::error::{Error, Result};
@@ -52,6 +54,47 @@ pub trait Vehicle: Clone + Send + std::fmt::Debug + 'static {
     fn body_rate_penalty(omega_b: &Vec3, omega_norm: f64) -> f64;
     /// Write the observation.
     fn observe(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last: NextNextAfterLast);
+
+    /// Where the observation noise groups sit in the observation.
+    const OBS_LAYOUT: ObsLayout;
+    /// The vehicle with the per-episode scales `s` applied to its parameters (all but the thrust
+    /// scale, which [`Vehicle::advance_actuated`] applies).
+    fn scaled(&self, s: &Scales) -> Self;
+    /// The raw action that hovers under gravity magnitude `gravity` (written into `action`).
+    fn hover_action(&self, gravity: f64, action: &mut [f64]);
+    /// The actuator values `u` a raw action commands (what the motors settle to): clamped PWM
+    /// (`input = Pwm`) or the rotor thrust of the clamped command \[N\]. Only the first
+    /// `ACTION_DIM` entries are used.
+    fn actuator_target(&self, action: &[f64], input: MotorInput, u: &mut [f64; 4]);
+    /// Like [`Vehicle::advance`], but from actuator values `m` (of [`Vehicle::actuator_target`]'s
+    /// kind) with the rotor thrust scaled by `thrust_scale`. With `m` the target of an action and
+    /// `thrust_scale = 1` it gives the same state as [`Vehicle::advance`] of that action, bit for bit.
+    #[allow(clippy::too_many_arguments)]
+    fn advance_actuated(
+        &self,
+        m: &[f64; 4],
+        input: MotorInput,
+        thrust_scale: f64,
+        from: &mut RigidBodyState,
+        to: &mut RigidBodyState,
+        dt: f64,
+        opt: &SimpleOptions,
+    );
+}
+
+/// Index ranges of the observation entries that each noise group perturbs.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ObsLayout {
+    /// Position entries.
+    pub position: std::ops::Range<usize>,
+    /// The relative target `w − x` (the same components as `position`, shifted by minus its noise).
+    pub target: std::ops::Range<usize>,
+    /// Attitude entries.
+    pub attitude: std::ops::Range<usize>,
+    /// Velocity entries.
+    pub velocity: std::ops::Range<usize>,
+    /// Body-rate entries.
+    pub rate: std::ops::Range<usize>,
 }
 
 /// Where an episode stands.
@@ -113,6 +156,8 @@ pub struct WaypointEnv<V: Vehicle> {
     steps: usize,
     episode_return: f64,
     status: Status,
+    /// The optional dynamics (randomisation, noise, motor lag, delay); `None` when all are off.
+    actuation: Option<Box<Actuation<V>>>,
 }
 
 impl<V: Vehicle> WaypointEnv<V> {
@@ -134,6 +179,7 @@ impl<V: Vehicle> WaypointEnv<V> {
             t: 0.0,
         };
         let n = cfg.num_waypoints + 1;
+        let actuation = Actuation::new(cfg, &vehicle).map(Box::new);
         Ok(WaypointEnv {
             vehicle,
             cfg: cfg.clone(),
@@ -174,12 +220,29 @@ impl<V: Vehicle> WaypointEnv<V> {
             steps: 0,
             episode_return: 0.0,
             status: Status::NotStarted,
+            actuation,
         })
     }
 
-    /// The vehicle (parameters).
+    /// The vehicle (parameters) of the current episode: with domain randomisation, the
+    /// configured one scaled by [`WaypointEnv::drawn`].
     pub fn vehicle(&self) -> &V {
         &self.vehicle
+    }
+
+    /// Gravity of the current episode \[m/s²\] (the configured one, scaled by the drawn gravity scale).
+    pub fn gravity(&self) -> Vec3 {
+        self.opt.gravity_w
+    }
+
+    /// The scales drawn for this episode, when `[randomize]` lists a parameter.
+    pub fn drawn(&self) -> Option<Scales> {
+        self.actuation.as_ref().and_then(|a| a.drawn())
+    }
+
+    /// The motor states (of the `[motor]` model's kind), when it is on.
+    pub fn motor_state(&self) -> Option<[f64; 4]> {
+        self.actuation.as_ref().and_then(|a| a.motor_state())
     }
 
     /// Draw (or take) the course, then the common reset.
@@ -206,6 +269,9 @@ impl<V: Vehicle> WaypointEnv<V> {
                 }
             }
         }
+        if let Some(a) = &mut self.actuation {
+            a.reset(&mut self.vehicle, &mut self.opt, rng);
+        }
         self.restart();
         Ok(&self.obs)
     }
@@ -226,6 +292,9 @@ impl<V: Vehicle> WaypointEnv<V> {
             }
         }
         self.course.load(n, points, "waypoints")?;
+        if let Some(a) = &mut self.actuation {
+            a.reset_own(&mut self.vehicle, &mut self.opt);
+        }
         self.restart();
         Ok(&self.obs)
     }
@@ -255,6 +324,9 @@ impl<V: Vehicle> WaypointEnv<V> {
             &self.course,
             NextNextAfterLast::Keep,
         );
+        if let Some(a) = &mut self.actuation {
+            a.perturb_observation(&mut self.obs);
+        }
     }
 
     /// One step without any check of the action or the episode status: the original's
@@ -264,7 +336,10 @@ impl<V: Vehicle> WaypointEnv<V> {
         let dt = self.cfg.dt;
         let [a, b] = &mut self.states;
         let (from, to) = if self.cur == 0 { (a, b) } else { (b, a) };
-        self.vehicle.advance(action, from, to, dt, &self.opt);
+        match &mut self.actuation {
+            None => self.vehicle.advance(action, from, to, dt, &self.opt),
+            Some(a) => a.advance(&self.vehicle, action, from, to, dt, &self.opt),
+        }
         self.cur ^= 1;
         let state = &self.states[self.cur];
         let x = state.x_w;
@@ -277,6 +352,9 @@ impl<V: Vehicle> WaypointEnv<V> {
         self.progress = self.course.progress(&self.projection);
 
         V::observe(&mut self.obs, state, &self.course, self.cfg.next_next_after_last);
+        if let Some(a) = &mut self.actuation {
+            a.perturb_observation(&mut self.obs);
+        }
 
         let omega_norm = state.omega_b.norm();
         let speed = state.v_b.norm();
@@ -495,6 +573,10 @@ impl<V: Vehicle> Environment for WaypointEnv<V> {
 
     fn projected(&self) -> Vec3 {
         self.projection.point
+    }
+
+    fn drawn(&self) -> Option<Scales> {
+        WaypointEnv::drawn(self)
     }
 }
 

@@ -6,11 +6,11 @@ mod mc;
 mod tailsitter;
 mod wind;
 
-pub use crazyflie::crazyflie_model;
+pub use crazyflie::{crazyflie_model, crazyflie_wrench, rotor_thrust};
 pub use mc::mc_model;
 pub use tailsitter::{
     aerodynamic_force_model, aerodynamic_torque_model, clamp_actuators, propeller_force_model,
-    propeller_torque_model, vtol_model, Airflow,
+    propeller_torque_model, vtol_model, vtol_wrench, Airflow,
 };
 pub use wind::add_wind;
 

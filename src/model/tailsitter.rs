@@ -90,10 +90,15 @@ pub fn propeller_force_model(a: &[f64; 4]) -> Vec3 {
 /// `τ_B = aerodynamic_torque + propeller_torque`, `F_B = aerodynamic_force + propeller_force`.
 /// `v_b` is the wind-corrected body velocity (see [`super::add_wind`]).
 pub fn vtol_model(v_b: &Vec3, actions: &[f64; 4], p: &VtolParams) -> Wrench {
-    let a = clamp_actuators(actions, p);
+    vtol_wrench(v_b, &clamp_actuators(actions, p), p)
+}
+
+/// [`vtol_model`] without the actuator clamp: `a` is used as given (the environment's motor model
+/// and thrust randomisation hand it forces that are already limited).
+pub fn vtol_wrench(v_b: &Vec3, a: &[f64; 4], p: &VtolParams) -> Wrench {
     let flow = Airflow::from_velocity(v_b);
     Wrench {
-        torque_b: aerodynamic_torque_model(v_b, &a, &flow, p) + propeller_torque_model(&a, p),
-        force_b: aerodynamic_force_model(&a, &flow, p) + propeller_force_model(&a),
+        torque_b: aerodynamic_torque_model(v_b, a, &flow, p) + propeller_torque_model(a, p),
+        force_b: aerodynamic_force_model(a, &flow, p) + propeller_force_model(a),
     }
 }

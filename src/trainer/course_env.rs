@@ -4,6 +4,7 @@
 //! [`Environment::reset_with_waypoints`]; the evaluation counts the first
 //! `⌈(K − i)/N⌉` episodes of env `i`, so every one of the K courses is flown exactly once.
 
+use crate::env::dynamics::Scales;
 use crate::env::{EndReason, Environment, EpisodeSummary, StepInfo, VecEnvironment};
 use crate::{Error, Result, Vec3};
 
@@ -17,7 +18,12 @@ pub struct CourseVecEnv {
     finished: Vec<EpisodeSummary>,
 }
 
-fn summary(info: &StepInfo, truncated: bool, end: Option<EndReason>) -> EpisodeSummary {
+fn summary(
+    info: &StepInfo,
+    truncated: bool,
+    end: Option<EndReason>,
+    drawn: Option<Scales>,
+) -> EpisodeSummary {
     EpisodeSummary {
         episode_return: info.episode_return,
         length: info.steps,
@@ -26,6 +32,7 @@ fn summary(info: &StepInfo, truncated: bool, end: Option<EndReason>) -> EpisodeS
         path_length: info.path_length,
         truncated,
         end_reason: end,
+        drawn,
     }
 }
 
@@ -114,7 +121,8 @@ impl VecEnvironment for CourseVecEnv {
             truncated[i] = trunc;
             if done {
                 let info = env.info();
-                self.finished.push(summary(&info, trunc, end.or(info.end)));
+                self.finished
+                    .push(summary(&info, trunc, end.or(info.end), env.drawn()));
                 self.start(i, obs);
             }
         }

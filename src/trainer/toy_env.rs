@@ -291,6 +291,7 @@ impl VecEnvironment for PointMassVec {
                     path_length: m.d0,
                     truncated: r == EndReason::TimeLimit,
                     end_reason: Some(r),
+                    drawn: None,
                 });
                 Self::reset_one(&self.cfg, m, &self.courses, n);
             }

@@ -2,6 +2,7 @@
 //! `flyonic train --resume` (see `docs/training.md`). Not for the step path: it allocates.
 
 use super::{Status, Vehicle, WaypointEnv};
+use crate::env::actuation::ActuationState;
 use crate::env::course::{Course, CourseState, Projection};
 use crate::error::{Error, Result};
 use crate::integrate::RigidBodyState;
@@ -91,6 +92,10 @@ pub(crate) struct EpisodeState {
     obs: Vec<Num>,
     steps: usize,
     episode_return: Num,
+    /// The optional dynamics' state (drawn scales, noise stream, motors, delay line); absent when
+    /// every option is off (and in states saved before they existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    actuation: Option<ActuationState>,
 }
 
 impl<V: Vehicle> WaypointEnv<V> {
@@ -118,6 +123,7 @@ impl<V: Vehicle> WaypointEnv<V> {
             obs: self.obs.iter().map(|&v| Num(v)).collect(),
             steps: self.steps,
             episode_return: Num(self.episode_return),
+            actuation: self.actuation.as_ref().map(|a| a.save()),
         }
     }
 
@@ -151,6 +157,17 @@ impl<V: Vehicle> WaypointEnv<V> {
                     format!("this run's {kind} env has {here}"),
                 ));
             }
+        }
+        let mut actuation = self.actuation.clone();
+        let (mut vehicle, mut opt) = (self.vehicle.clone(), self.opt);
+        match (&mut actuation, &s.actuation) {
+            (Some(a), Some(saved)) => a.load(saved, &mut vehicle, &mut opt, &format!("{field}.actuation"))?,
+            (None, None) => {}
+            (mine, _) => return Err(Error::invalid(
+                format!("{field}.actuation"),
+                if mine.is_some() { "missing" } else { "present" },
+                "the saved episode and this env config differ in [randomize], [noise], [motor] or [delay]",
+            )),
         }
         if s.cur > 1 {
             return Err(Error::invalid(format!("{field}.cur"), s.cur, "must be 0 or 1"));
@@ -219,6 +236,9 @@ impl<V: Vehicle> WaypointEnv<V> {
         }
         self.steps = s.steps;
         self.episode_return = s.episode_return.0;
+        self.actuation = actuation;
+        self.vehicle = vehicle;
+        self.opt = opt;
         Ok(())
     }
 }
