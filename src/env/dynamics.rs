@@ -531,7 +531,9 @@ mod tests {
         let d = Distribution::Normal { normal: [1.0, 0.2] };
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let v: Vec<f64> = (0..20_000).map(|_| d.draw(&mut rng)).collect();
-        assert!(v.iter().all(|x| (0.4..=1.6).contains(x)));
+        // The clip bounds, computed as the draw computes them (1 − 3·0.2 is 0.3999… in f64).
+        assert!(v.iter().all(|x| (1.0 - 3.0 * 0.2..=1.0 + 3.0 * 0.2).contains(x)));
+        assert!(v.iter().any(|x| *x < 0.5) && v.iter().any(|x| *x > 1.5));
         let mean = v.iter().sum::<f64>() / v.len() as f64;
         let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
         // Mean 1 and std 0.2 within a few standard errors (0.2/√20000 = 0.0014).

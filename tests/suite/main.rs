@@ -12,6 +12,7 @@ mod cases_roundtrip;
 mod configs_parse;
 mod env_api;
 mod env_bench;
+mod env_dynamics;
 mod env_fly_cli;
 mod env_rollout_cases;
 mod env_vec;
