@@ -26,6 +26,7 @@ pub mod params;
 pub mod path;
 pub mod plot;
 pub mod policy;
+pub mod robustness;
 pub mod rotation;
 pub mod trainer;
 pub mod view;

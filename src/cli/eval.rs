@@ -57,6 +57,13 @@ pub struct EvalArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+    /// Robustness report: evaluate at every value of one model parameter, `NAME=LO:HI:COUNT` or
+    /// `NAME=V1,V2,…` (e.g. `mass=0.8:1.2:9`; docs/training.md, Robustness report); prints CSV.
+    #[arg(long, value_name = "SPEC", conflicts_with_all = ["trajectories", "json"])]
+    robustness: Option<String>,
+    /// With --robustness: also write PREFIX.csv and PREFIX.svg.
+    #[arg(long, value_name = "PREFIX", requires = "robustness")]
+    robustness_out: Option<PathBuf>,
 }
 
 /// The courses of `--trajectories FILE`: a JSON list of courses, each a list of N + 1 points
@@ -111,6 +118,19 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
     let choice = EnvChoice::parse(&table)?;
     let seed = args.seed.unwrap_or(cfg.eval.seed);
     let n = cfg.ppo.num_envs;
+    if let Some(spec) = &args.robustness {
+        let opt = flyonic::robustness::SweepOptions {
+            episodes: args.episodes.unwrap_or(cfg.eval.episodes),
+            seed,
+            num_envs: n,
+            threads: cfg.threads,
+            deterministic: args.deterministic,
+        };
+        check_episodes("--episodes", opt.episodes)?;
+        let out = args.robustness_out.as_deref();
+        super::dynamics::run_robustness(&mut loaded.policy, &table, spec, &opt, out)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let (mut env, episodes) = match &args.trajectories {
         Some(path) => {
             if args.episodes.is_some() {
@@ -147,7 +167,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
     )?;
     let m = EvalMetrics::from_episodes(&eps);
     if args.json {
-        let o = serde_json::json!({
+        let mut o = serde_json::json!({
             "episodes": m.episodes,
             "success_rate": num(m.success_rate),
             "avg_velocity": num(m.avg_velocity),
@@ -155,6 +175,9 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
             "best_completion_time": num(m.best_completion_time),
             "mean_return": num(m.mean_return),
         });
+        if let Some(per) = super::dynamics::per_episode_json(&eps) {
+            o["per_episode"] = per;
+        }
         println!("{o}");
     } else {
         println!(

@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod bench;
+mod dynamics;
 mod eval;
 mod export;
 mod fly;

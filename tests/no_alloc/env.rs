@@ -125,7 +125,11 @@ fn steps_and_resets_with_the_optional_dynamics_do_not_allocate() {
             }
         }
         if pass == 1 {
-            assert_eq!(crate::counting::allocs() - before, 0, "single envs, optional dynamics");
+            assert_eq!(
+                crate::counting::allocs() - before,
+                0,
+                "single envs, optional dynamics"
+            );
             assert!(episodes > 2, "{episodes}");
         }
     }

@@ -16,6 +16,7 @@ mod env_dynamics;
 mod env_fly_cli;
 mod env_rollout_cases;
 mod env_vec;
+mod eval_robustness;
 mod export_c;
 mod export_onnx;
 mod integrators;
