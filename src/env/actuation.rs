@@ -3,11 +3,11 @@
 //! without any of them has none of this state and steps exactly as the original.
 
 use super::config::EnvConfig;
-use super::dynamics::{standard_normal, MotorInput, Noise, Randomize, Scales};
+use super::dynamics::{MotorInput, Noise, Randomize, Scales};
 use super::waypoint_env::Vehicle;
 use crate::integrate::{RigidBodyState, SimpleOptions};
 use crate::Vec3;
-use rand::{RngCore, SeedableRng};
+use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
@@ -93,6 +93,44 @@ impl DelayLine {
     }
 }
 
+/// Standard normal values for the noise, two at a time by Marsaglia's polar method: draw
+/// `x, y ~ U(−1, 1)` until `0 < s = x² + y² < 1`, then `x·f` and `y·f` with
+/// `f = sqrt(−2 ln s / s)` (`libm`, the same on every platform); the second value is kept for
+/// the next call.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NormalStream {
+    rng: ChaCha8Rng,
+    spare: Option<f64>,
+}
+
+impl NormalStream {
+    /// A stream seeded with `seed`.
+    pub fn new(seed: u64) -> Self {
+        NormalStream {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            spare: None,
+        }
+    }
+
+    /// The next value.
+    #[inline]
+    pub fn draw(&mut self) -> f64 {
+        if let Some(v) = self.spare.take() {
+            return v;
+        }
+        loop {
+            let x = 2.0 * self.rng.random::<f64>() - 1.0;
+            let y = 2.0 * self.rng.random::<f64>() - 1.0;
+            let s = x * x + y * y;
+            if s > 0.0 && s < 1.0 {
+                let f = libm::sqrt(-2.0 * libm::log(s) / s);
+                self.spare = Some(y * f);
+                return x * f;
+            }
+        }
+    }
+}
+
 /// The optional dynamics of one env.
 #[derive(Debug, Clone)]
 pub(crate) struct Actuation<V: Vehicle> {
@@ -102,7 +140,7 @@ pub(crate) struct Actuation<V: Vehicle> {
     /// `Some` when a parameter is listed.
     randomize: Option<Randomize>,
     noise: Noise,
-    noise_rng: ChaCha8Rng,
+    noise_rng: NormalStream,
     /// The stream that resets on given waypoints draw from (seed 0 at construction).
     own_rng: ChaCha8Rng,
     motor: Option<MotorLag>,
@@ -128,7 +166,7 @@ impl<V: Vehicle> Actuation<V> {
             nominal_gravity: cfg.gravity_w(),
             randomize,
             noise,
-            noise_rng: ChaCha8Rng::seed_from_u64(0),
+            noise_rng: NormalStream::new(0),
             own_rng: ChaCha8Rng::seed_from_u64(0),
             motor: cfg
                 .motor
@@ -150,7 +188,7 @@ impl<V: Vehicle> Actuation<V> {
             opt.gravity_w = self.nominal_gravity * self.scales.gravity;
         }
         if self.noise.is_active() {
-            self.noise_rng = ChaCha8Rng::seed_from_u64(rng.next_u64());
+            self.noise_rng = NormalStream::new(rng.next_u64());
         }
         let hover = &self.hover[..V::ACTION_DIM];
         if let Some(d) = &mut self.delay {
@@ -188,7 +226,7 @@ impl<V: Vehicle> Actuation<V> {
         }
         if self.noise.action != 0.0 {
             for c in &mut cmd[..n] {
-                *c += self.noise.action * standard_normal(&mut self.noise_rng);
+                *c += self.noise.action * self.noise_rng.draw();
             }
         }
         let input = self.motor.as_ref().map_or(MotorInput::Thrust, |m| m.input);
@@ -208,7 +246,7 @@ impl<V: Vehicle> Actuation<V> {
         let rng = &mut self.noise_rng;
         if self.noise.position != 0.0 {
             for (i, j) in l.position.clone().zip(l.target.clone()) {
-                let e = self.noise.position * standard_normal(rng);
+                let e = self.noise.position * rng.draw();
                 obs[i] += e;
                 obs[j] -= e;
             }
@@ -220,7 +258,7 @@ impl<V: Vehicle> Actuation<V> {
         ] {
             if std != 0.0 {
                 for o in &mut obs[range] {
-                    *o += std * standard_normal(rng);
+                    *o += std * rng.draw();
                 }
             }
         }
@@ -292,7 +330,7 @@ impl<V: Vehicle> Actuation<V> {
 #[serde(deny_unknown_fields)]
 pub(crate) struct ActuationState {
     scales: Scales,
-    noise_rng: ChaCha8Rng,
+    noise_rng: NormalStream,
     own_rng: ChaCha8Rng,
     motor: Option<[f64; 4]>,
     delay: Option<(Vec<f64>, usize)>,
@@ -317,6 +355,22 @@ mod tests {
             assert!((lag.state[0] - end).abs() < 1e-14, "step {k}");
             assert!((u[0] - mean).abs() < 1e-14, "step {k}");
         }
+    }
+
+    #[test]
+    fn the_noise_stream_is_standard_normal_and_resumes_exactly() {
+        let mut n = NormalStream::new(9);
+        let v: Vec<f64> = (0..40_000).map(|_| n.draw()).collect();
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
+        // Standard errors: 1/√40000 = 0.005 for the mean, ≈ 0.007 for the variance.
+        assert!(mean.abs() < 0.02 && (var - 1.0).abs() < 0.03, "{mean} {var}");
+        let p = v.iter().filter(|x| x.abs() < 1.0).count() as f64 / v.len() as f64;
+        assert!((p - 0.6827).abs() < 0.01, "{p}");
+        // A copy mid-pair continues identically (the spare value is part of the state).
+        n.draw();
+        let mut m: NormalStream = serde_json::from_str(&serde_json::to_string(&n).unwrap()).unwrap();
+        assert!((0..5).all(|_| n.draw() == m.draw()));
     }
 
     #[test]

@@ -71,3 +71,67 @@ fn env_vec_only() {
         );
     }
 }
+
+#[test]
+#[ignore = "benchmark; run by hand with --release --ignored --nocapture"]
+fn env_optional_dynamics() {
+    // Interleaved, best of 5 and median: the single-env step of the default config, with each
+    // optional-dynamics table alone, and with all of them (docs/environments.md).
+    use flyonic::env::EnvConfig;
+    let all = "[randomize]\nmass = { uniform = [0.8, 1.2] }\ninertia = { uniform = [0.9, 1.1] }\n\
+               thrust = { uniform = [0.9, 1.1] }\narm = { uniform = [0.95, 1.05] }\n\
+               rotor_torque = { uniform = [0.9, 1.1] }\nrotation_damping = { uniform = [0.5, 2.0] }\n\
+               gravity = { normal = [1.0, 0.01] }\n\
+               [noise]\nposition = 0.01\nvelocity = 0.01\nattitude = 0.01\nrate = 0.01\naction = 0.01\n\
+               [motor]\n[delay]\nsteps = 1\n";
+    let configs = [
+        ("default (all off)", String::new()),
+        (
+            "[randomize] all 7",
+            all.split("[noise]").next().unwrap().to_string(),
+        ),
+        (
+            "[noise] all 5",
+            format!(
+                "[noise]{}",
+                all.split("[noise]")
+                    .nth(1)
+                    .unwrap()
+                    .split("[motor]")
+                    .next()
+                    .unwrap()
+            ),
+        ),
+        ("[motor]", "[motor]\n".to_string()),
+        ("[delay] 1 step", "[delay]\nsteps = 1\n".to_string()),
+        ("everything on", all.to_string()),
+    ];
+    let configs: Vec<(&str, EnvConfig)> = configs
+        .iter()
+        .map(|(l, t)| {
+            (
+                *l,
+                EnvConfig::from_toml_str(&format!("env = \"quadrotor3d\"\n{t}"), "bench").unwrap(),
+            )
+        })
+        .collect();
+    let mut rates = vec![Vec::new(); configs.len()];
+    for _ in 0..5 {
+        for (k, (_, c)) in configs.iter().enumerate() {
+            rates[k].push(
+                flyonic::env::bench::quadrotor3d_single(c, 4_000_000)
+                    .unwrap()
+                    .per_second(),
+            );
+        }
+    }
+    for ((label, _), r) in configs.iter().zip(&mut rates) {
+        r.sort_by(f64::total_cmp);
+        println!(
+            "{label:<20} best {:>6.2} M steps/s ({:>5.1} ns/step), median {:>6.2} M",
+            r[4] / 1e6,
+            1e9 / r[4],
+            r[2] / 1e6
+        );
+    }
+}
