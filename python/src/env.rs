@@ -2,6 +2,7 @@
 //! vector env shares with it: configs from Python values, action checks and `info` dicts.
 
 use crate::errors::to_py;
+use flyonic::env::dynamics::Scales;
 use flyonic::env::{env_rng, make_env, EndReason, EnvConfig, Environment, StepInfo};
 use flyonic::Error;
 use numpy::prelude::*;
@@ -235,6 +236,17 @@ pub(crate) fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'p
     Ok(d)
 }
 
+/// `info["drawn"]`: the episode's parameter scales (docs/environments.md, Domain randomisation),
+/// only when the env config randomises any.
+fn add_drawn<'py>(py: Python<'py>, info: &Bound<'py, PyDict>, drawn: Option<Scales>) -> PyResult<()> {
+    let Some(s) = drawn else { return Ok(()) };
+    let d = PyDict::new(py);
+    for (name, v) in s.named() {
+        d.set_item(name, v)?;
+    }
+    info.set_item(intern!(py, "drawn"), d)
+}
+
 /// What the Rust vector env reports for a finished episode (`flyonic::env::EpisodeSummary`),
 /// from the episode's last `info`.
 pub(crate) fn summary_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
@@ -386,7 +398,9 @@ impl NativeEnv {
             None => env.reset(&mut self.rng).map_err(to_py)?,
         };
         let obs = PyArray1::from_slice(py, obs);
-        Ok((obs, info_dict(py, &env.info())?))
+        let info = info_dict(py, &env.info())?;
+        add_drawn(py, &info, env.drawn())?;
+        Ok((obs, info))
     }
 
     /// One step: `(obs, reward, terminated, truncated, info)`. The action must have shape
@@ -397,9 +411,11 @@ impl NativeEnv {
         copy_into(&a, &mut self.action);
         self.check.check(&self.action, false)?;
         let env = self.env.get_mut().unwrap_or_else(|e| e.into_inner());
+        let drawn = env.drawn();
         let s = env.step(&self.action).map_err(to_py)?;
         let obs = PyArray1::from_slice(py, s.obs);
         let info = info_dict(py, &s.info)?;
+        add_drawn(py, &info, drawn)?;
         (obs, s.reward, s.terminated, s.truncated, info).into_pyobject(py)
     }
 

@@ -162,3 +162,21 @@ def test_check_env_passes(kind, phase, render_mode):
         check_env(env.unwrapped, skip_render_check=render_mode is None)
     other = [str(w.message) for w in caught if not any(r in str(w.message) for r in RECOMMENDATIONS)]
     assert other == []
+
+
+def test_randomised_parameters_are_in_info():
+    # docs/environments.md, Domain randomisation: the episode's scales in info["drawn"], from the
+    # reset seed; absent without randomisation.
+    cfg = {"randomize": {"mass": {"uniform": [0.8, 1.2]}}}
+    env = flyonic.FlyonicEnv("quadrotor3d", config=cfg)
+    _, info = env.reset(seed=3)
+    m = info["drawn"]["mass"]
+    assert 0.8 <= m < 1.2 and info["drawn"]["thrust"] == 1.0
+    _, _, _, _, step_info = env.step(HOVER_3D)
+    assert step_info["drawn"] == info["drawn"]
+    _, again = flyonic.FlyonicEnv("quadrotor3d", config=cfg).reset(seed=3)
+    assert again["drawn"] == info["drawn"]
+    _, plain = flyonic.FlyonicEnv("quadrotor3d").reset(seed=3)
+    assert "drawn" not in plain
+    with pytest.raises(ValueError, match="randomize.mass"):
+        flyonic.FlyonicEnv("quadrotor3d", config={"randomize": {"mass": 0.0}})

@@ -236,6 +236,19 @@ impl Scales {
         gravity: 1.0,
     };
 
+    /// `(name, scale)` in [`PARAMETERS`] order.
+    pub fn named(&self) -> [(&'static str, f64); 7] {
+        [
+            (PARAMETERS[0], self.mass),
+            (PARAMETERS[1], self.inertia),
+            (PARAMETERS[2], self.thrust),
+            (PARAMETERS[3], self.arm),
+            (PARAMETERS[4], self.rotor_torque),
+            (PARAMETERS[5], self.rotation_damping),
+            (PARAMETERS[6], self.gravity),
+        ]
+    }
+
     fn slots(&mut self) -> [&mut f64; 7] {
         [
             &mut self.mass,
