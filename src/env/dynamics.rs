@@ -411,7 +411,7 @@ pub struct Motor {
 }
 
 impl Motor {
-    /// The time constant of each of `rotors` rotors (after [`Motor::validate`]).
+    /// The time constant of each of `rotors` rotors (of a validated table: a list has `rotors` entries).
     pub fn time_constants(&self, rotors: usize) -> Vec<f64> {
         match &self.time_constant {
             None => vec![CRAZYFLIE_MOTOR_TIME_CONSTANT; rotors],
