@@ -263,20 +263,18 @@ pub fn to_svg(parameter: Swept, rows: &[SweepRow]) -> String {
         series("success rate", |m| m.success_rate),
     );
     rate.y_range = Some((0.0, 1.0));
-    let mut time = LineChart::new(
-        "Average completion time of the successes",
-        &x,
-        "t [s]",
-        series("avg completion time", |m| m.avg_completion_time),
-    );
-    time.empty_note = "no successful flight".into();
-    let mut velocity = LineChart::new(
-        "Average velocity of the successes",
-        &x,
-        "v [m/s]",
-        series("avg velocity", |m| m.avg_velocity),
-    );
-    velocity.empty_note = "no successful flight".into();
+    let of_successes = |what: &str, y: &str, f: fn(&EvalMetrics) -> f64| {
+        let mut c = LineChart::new(
+            &format!("Average {what} of the successes"),
+            &x,
+            y,
+            series(&format!("avg {what}"), f),
+        );
+        c.empty_note = "no successful flight".into();
+        c
+    };
+    let time = of_successes("completion time", "t [s]", |m| m.avg_completion_time);
+    let velocity = of_successes("velocity", "v [m/s]", |m| m.avg_velocity);
     let charts = [rate, time, velocity].map(|c| c.to_svg());
     const CHART_HEIGHT: usize = 400;
     let mut s = format!(

@@ -4,7 +4,7 @@
 
 use super::config::EnvConfig;
 use super::dynamics::{MotorInput, Noise, Randomize, Scales};
-use super::waypoint_env::Vehicle;
+use super::waypoint_env::{Actuators, Vehicle};
 use crate::integrate::{RigidBodyState, SimpleOptions};
 use crate::Vec3;
 use rand::{Rng, RngCore, SeedableRng};
@@ -229,13 +229,16 @@ impl<V: Vehicle> Actuation<V> {
                 *c += self.noise.action * self.noise_rng.draw();
             }
         }
-        let input = self.motor.as_ref().map_or(MotorInput::Thrust, |m| m.input);
-        let mut u = [0.0; 4];
-        vehicle.actuator_target(&cmd[..n], input, &mut u);
+        let mut a = Actuators {
+            values: [0.0; 4],
+            input: self.motor.as_ref().map_or(MotorInput::Thrust, |m| m.input),
+            thrust_scale: self.scales.thrust,
+        };
+        vehicle.actuator_target(&cmd[..n], a.input, &mut a.values);
         if let Some(m) = &mut self.motor {
-            m.step(&mut u);
+            m.step(&mut a.values);
         }
-        vehicle.advance_actuated(&u, input, self.scales.thrust, from, to, dt, opt);
+        vehicle.advance_actuated(&a, from, to, dt, opt);
     }
 
     /// Add the observation noise to `obs` (a fresh draw per entry; the position draw is subtracted

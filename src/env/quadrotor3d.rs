@@ -8,7 +8,7 @@ use super::config::{EnvConfig, EnvKind, NextNextAfterLast};
 use super::course::Course;
 use super::dynamics::{MotorInput, Scales};
 use super::observation::{self, OBS_DIM_3D};
-use super::waypoint_env::{expect_kind, ObsLayout, Vehicle, WaypointEnv};
+use super::waypoint_env::{expect_kind, Actuators, ObsLayout, Vehicle, WaypointEnv};
 use crate::error::Result;
 use crate::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
 use crate::model::{crazyflie_model, crazyflie_wrench, rotor_thrust};
@@ -144,9 +144,7 @@ impl Vehicle for Quadrotor {
     #[inline]
     fn advance_actuated(
         &self,
-        m: &[f64; 4],
-        input: MotorInput,
-        thrust_scale: f64,
+        a: &Actuators,
         from: &mut RigidBodyState,
         to: &mut RigidBodyState,
         dt: f64,
@@ -154,11 +152,11 @@ impl Vehicle for Quadrotor {
     ) {
         let k = &self.params.thrust;
         let mut thrust = [0.0; 4];
-        for i in 0..4 {
-            thrust[i] = thrust_scale
-                * match input {
-                    MotorInput::Thrust => m[i],
-                    MotorInput::Pwm => rotor_thrust(m[i], k),
+        for (t, &m) in thrust.iter_mut().zip(&a.values) {
+            *t = a.thrust_scale
+                * match a.input {
+                    MotorInput::Thrust => m,
+                    MotorInput::Pwm => rotor_thrust(m, k),
                 };
         }
         let w = crazyflie_wrench(&thrust, k);

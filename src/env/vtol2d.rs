@@ -9,7 +9,7 @@ use super::config::{EnvConfig, EnvKind, NextNextAfterLast};
 use super::course::Course;
 use super::dynamics::{MotorInput, Scales};
 use super::observation::{self, OBS_DIM_2D};
-use super::waypoint_env::{expect_kind, ObsLayout, Vehicle, WaypointEnv};
+use super::waypoint_env::{expect_kind, Actuators, ObsLayout, Vehicle, WaypointEnv};
 use crate::error::Result;
 use crate::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
 use crate::model::{add_wind, clamp_actuators, vtol_wrench};
@@ -121,16 +121,14 @@ impl Vehicle for PlanarTailsitter {
     #[inline]
     fn advance_actuated(
         &self,
-        m: &[f64; 4],
-        _input: MotorInput,
-        thrust_scale: f64,
+        a: &Actuators,
         from: &mut RigidBodyState,
         to: &mut RigidBodyState,
         dt: f64,
         opt: &SimpleOptions,
     ) {
-        let a = [thrust_scale * m[0], thrust_scale * m[1], 0.0, 0.0];
-        self.integrate(&a, from, to, dt, opt);
+        let (s, m) = (a.thrust_scale, &a.values);
+        self.integrate(&[s * m[0], s * m[1], 0.0, 0.0], from, to, dt, opt);
     }
 }
 

@@ -66,20 +66,28 @@ pub trait Vehicle: Clone + Send + std::fmt::Debug + 'static {
     /// (`input = Pwm`) or the rotor thrust of the clamped command \[N\]. Only the first
     /// `ACTION_DIM` entries are used.
     fn actuator_target(&self, action: &[f64], input: MotorInput, u: &mut [f64; 4]);
-    /// Like [`Vehicle::advance`], but from actuator values `m` (of [`Vehicle::actuator_target`]'s
-    /// kind) with the rotor thrust scaled by `thrust_scale`. With `m` the target of an action and
-    /// `thrust_scale = 1` it gives the same state as [`Vehicle::advance`] of that action, bit for bit.
-    #[allow(clippy::too_many_arguments)]
+    /// Like [`Vehicle::advance`], but from actuator values (of [`Vehicle::actuator_target`]'s
+    /// kind) with the rotor thrust scaled. With the target of an action and a thrust scale of 1
+    /// it gives the same state as [`Vehicle::advance`] of that action, bit for bit.
     fn advance_actuated(
         &self,
-        m: &[f64; 4],
-        input: MotorInput,
-        thrust_scale: f64,
+        a: &Actuators,
         from: &mut RigidBodyState,
         to: &mut RigidBodyState,
         dt: f64,
         opt: &SimpleOptions,
     );
+}
+
+/// What [`Vehicle::advance_actuated`] applies in one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Actuators {
+    /// The actuator values `m` (the first `ACTION_DIM` are used).
+    pub values: [f64; 4],
+    /// Their kind.
+    pub input: MotorInput,
+    /// The episode's thrust scale `s_T`.
+    pub thrust_scale: f64,
 }
 
 /// Index ranges of the observation entries that each noise group perturbs.
