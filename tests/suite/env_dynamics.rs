@@ -528,3 +528,20 @@ fn a_randomised_episode_with_motor_and_delay_resumes_bit_for_bit() {
         .to_string();
     assert!(e.contains("actuation"), "{e}");
 }
+
+#[test]
+fn the_tables_round_trip_through_toml_and_the_defaults_write_none_of_them() {
+    let text = "env = \"quadrotor3d\"\n[randomize]\nmass = { uniform = [0.8, 1.2] }\n\
+                inertia = { normal = [1.0, 0.05] }\ngravity = 1.0\n[noise]\nrate = 0.02\n\
+                [motor]\ntime_constant = [0.05, 0.06, 0.07, 0.08]\nacts_on = \"pwm\"\n[delay]\nsteps = 3\n";
+    let c = cfg(text);
+    let back = cfg(&c.to_toml_string().unwrap());
+    assert_eq!(back, c);
+    // The faithful defaults serialise exactly as before the options existed: no new keys.
+    for kind in ["quadrotor3d", "vtol2d", "office"] {
+        let t = cfg(&format!("env = \"{kind}\"\n")).to_toml_string().unwrap();
+        for key in ["randomize", "noise", "motor", "delay"] {
+            assert!(!t.contains(key), "{kind}: {key} in\n{t}");
+        }
+    }
+}
