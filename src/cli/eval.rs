@@ -18,6 +18,7 @@ Examples:
   flyonic eval POLICY --env office --deterministic
   flyonic eval POLICY --trajectories courses.json     # [[[x,y,z], ...], ...]: one episode per course
   flyonic eval --controller pid-tuned --env office    # the PID baseline (docs/controller.md)
+  flyonic eval POLICY --robustness mass=0.8:1.2:9 --robustness-out robust/mass   # one-parameter sweep
 
 Metrics (docs/training.md): success rate (every waypoint reached in order), average velocity of the
 successful flights (path length / completion time), average and best completion time of the
