@@ -27,6 +27,7 @@ pub mod path;
 pub mod plan;
 pub mod plot;
 pub mod policy;
+pub mod robustness;
 pub mod rotation;
 pub mod trainer;
 pub mod view;

@@ -18,6 +18,7 @@ Examples:
   flyonic eval POLICY --env office --deterministic
   flyonic eval POLICY --trajectories courses.json     # [[[x,y,z], ...], ...]: one episode per course
   flyonic eval --controller pid-tuned --env office    # the PID baseline (docs/controller.md)
+  flyonic eval POLICY --robustness mass=0.8:1.2:9 --robustness-out robust/mass   # one-parameter sweep
 
 Metrics (docs/training.md): success rate (every waypoint reached in order), average velocity of the
 successful flights (path length / completion time), average and best completion time of the
@@ -39,7 +40,7 @@ pub struct EvalArgs {
     )]
     controller: Option<String>,
     /// Evaluate on another environment: a kind (quadrotor3d, vtol2d, office, point_mass; the
-    /// trained phase is kept) or an env TOML file. Default: the one the policy was trained on.
+    /// trained phase is kept) or an env TOML file. Default: the run's evaluation env (`[eval] env`, else the training env).
     #[arg(long, value_name = "KIND|FILE")]
     env: Option<String>,
     /// Test episodes (default: the training config's eval.episodes, 200; office 30).
@@ -59,6 +60,13 @@ pub struct EvalArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+    /// Robustness report: evaluate at every value of one model parameter, `NAME=LO:HI:COUNT` or
+    /// `NAME=V1,V2,…` (e.g. `mass=0.8:1.2:9`; docs/training.md, Robustness report); prints CSV.
+    #[arg(long, value_name = "SPEC", conflicts_with_all = ["trajectories", "json"])]
+    robustness: Option<String>,
+    /// With --robustness: also write PREFIX.csv and PREFIX.svg.
+    #[arg(long, value_name = "PREFIX", requires = "robustness")]
+    robustness_out: Option<PathBuf>,
 }
 
 /// The courses of `--trajectories FILE`: a JSON list of courses, each a list of N + 1 points
@@ -97,9 +105,15 @@ fn optimality_gap(
     eps: &[flyonic::env::EpisodeSummary],
 ) -> flyonic::Result<Option<flyonic::plan::gap::Gaps>> {
     use flyonic::plan::gap;
+    // The bound is the nominal vehicle's: with randomised mass, thrust or gravity it is not a
+    // bound for the drawn vehicles, so no gap is reported (motor lag, delay and noise only slow the
+    // vehicle down and keep it valid).
     let EnvChoice::Flight(cfg) = choice else {
         return Ok(None);
     };
+    if eps.iter().any(|e| e.drawn.is_some()) {
+        return Ok(None);
+    }
     let courses = match given {
         Some(c) => gap::given_course_order(c.len(), n_envs)
             .into_iter()
@@ -124,7 +138,8 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
     };
     let mut loaded = load_policy(policy)?;
     let cfg = &loaded.config;
-    let mut table = cfg.env.clone();
+    // The run's own evaluation env (`[eval] env` over `[env]`), the one its eval.csv measured.
+    let mut table = cfg.eval_env_table();
     if let Some(e) = &args.env {
         let p = std::path::Path::new(e);
         table = if e.ends_with(".toml") || p.is_file() {
@@ -136,6 +151,19 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
     let choice = EnvChoice::parse(&table)?;
     let seed = args.seed.unwrap_or(cfg.eval.seed);
     let n = cfg.ppo.num_envs;
+    if let Some(spec) = &args.robustness {
+        let opt = flyonic::robustness::SweepOptions {
+            episodes: args.episodes.unwrap_or(cfg.eval.episodes),
+            seed,
+            num_envs: n,
+            threads: cfg.threads,
+            deterministic: args.deterministic,
+        };
+        check_episodes("--episodes", opt.episodes)?;
+        let out = args.robustness_out.as_deref();
+        super::dynamics::run_robustness(&mut loaded.policy, &table, spec, &opt, out)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let mut given = None;
     let (mut env, episodes) = match &args.trajectories {
         Some(path) => {
@@ -176,7 +204,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
     let m = EvalMetrics::from_episodes(&eps);
     let gap = optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
     if args.json {
-        let o = serde_json::json!({
+        let mut o = serde_json::json!({
             "episodes": m.episodes,
             "success_rate": num(m.success_rate),
             "avg_velocity": num(m.avg_velocity),
@@ -184,7 +212,6 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
             "best_completion_time": num(m.best_completion_time),
             "mean_return": num(m.mean_return),
         });
-        let mut o = o;
         if let Some(g) = &gap {
             let list = |v: &[Option<f64>]| {
                 v.iter()
@@ -197,6 +224,9 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
                 "bound": list(&g.bounds),
                 "gap": list(&g.gaps),
             });
+        }
+        if let Some(per) = super::dynamics::per_episode_json(&eps) {
+            o["per_episode"] = per;
         }
         println!("{o}");
     } else {
