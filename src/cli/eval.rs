@@ -95,9 +95,38 @@ fn num(x: f64) -> serde_json::Value {
     }
 }
 
+/// `{"mean", "min", "bound": [...], "gap": [...]}` of `--json` (null for failed episodes).
+pub(super) fn gap_json(g: &flyonic::plan::gap::Gaps) -> serde_json::Value {
+    let list = |v: &[Option<f64>]| {
+        v.iter()
+            .map(|x| x.map_or(serde_json::Value::Null, num))
+            .collect::<Vec<_>>()
+    };
+    serde_json::json!({
+        "mean": num(g.mean),
+        "min": num(g.min),
+        "bound": list(&g.bounds),
+        "gap": list(&g.gaps),
+    })
+}
+
+/// The table's optimality-gap line.
+pub(super) fn gap_line(g: &flyonic::plan::gap::Gaps) -> String {
+    let c = |x: f64| flyonic::format::console(x, 4);
+    let bound = match g.bounds.iter().flatten().next() {
+        Some(b) if g.planned == 1 => format!("point-mass bound {b:.3} s"),
+        _ => format!("point-mass bounds of {} courses", g.planned),
+    };
+    format!(
+        "optimality gap        mean {}, min {} (completion time / {bound})",
+        c(g.mean),
+        c(g.min)
+    )
+}
+
 /// The optimality gap (docs/planning.md) of the flight episodes `eps`: their courses are the
 /// `given` ones (`--trajectories`, flown env by env) or drawn again from the seeded env streams.
-fn optimality_gap(
+pub(super) fn optimality_gap(
     choice: &EnvChoice,
     given: Option<&[Vec<[f64; 3]>]>,
     n_envs: usize,
@@ -213,17 +242,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
             "mean_return": num(m.mean_return),
         });
         if let Some(g) = &gap {
-            let list = |v: &[Option<f64>]| {
-                v.iter()
-                    .map(|x| x.map_or(serde_json::Value::Null, num))
-                    .collect::<Vec<_>>()
-            };
-            o["optimality_gap"] = serde_json::json!({
-                "mean": num(g.mean),
-                "min": num(g.min),
-                "bound": list(&g.bounds),
-                "gap": list(&g.gaps),
-            });
+            o["optimality_gap"] = gap_json(g);
         }
         if let Some(per) = super::dynamics::per_episode_json(&eps) {
             o["per_episode"] = per;
@@ -253,15 +272,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         println!("best completion time  {} s", c(m.best_completion_time));
         println!("mean return           {}", c(m.mean_return));
         if let Some(g) = &gap {
-            let bound = match g.bounds.iter().flatten().next() {
-                Some(b) if g.planned == 1 => format!("point-mass bound {b:.3} s"),
-                _ => format!("point-mass bounds of {} courses", g.planned),
-            };
-            println!(
-                "optimality gap        mean {}, min {} (completion time / {bound})",
-                c(g.mean),
-                c(g.min)
-            );
+            println!("{}", gap_line(g));
         }
     }
     Ok(ExitCode::SUCCESS)

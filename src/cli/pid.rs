@@ -51,6 +51,7 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
     let seed = a.seed.unwrap_or(defaults.eval.seed);
     let n = defaults.ppo.num_envs;
     let choice = EnvChoice::Flight(Box::new(cfg.clone()));
+    let mut given = None;
     let (mut env, episodes) = match a.trajectories {
         Some(path) => {
             if let Some(k) = a.episodes {
@@ -62,7 +63,9 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
             }
             let courses = super::eval::read_courses(path)?;
             let k = courses.len();
-            (choice.make_course_env(n, &courses)?, k)
+            let env = choice.make_course_env(n, &courses)?;
+            given = Some(courses);
+            (env, k)
         }
         None => (
             choice.make_vec_env(n, seed, defaults.threads)?,
@@ -73,7 +76,9 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
         return Err(Error::invalid("--episodes", episodes, "must be ≥ 1"));
     }
     let controller = preset.controller(cfg.dt)?;
-    let m = EvalMetrics::from_episodes(&fly_episodes(&controller, env.as_mut(), episodes)?);
+    let eps = fly_episodes(&controller, env.as_mut(), episodes)?;
+    let m = EvalMetrics::from_episodes(&eps);
+    let gap = super::eval::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
     let value = |x: f64| {
         if x.is_finite() {
             serde_json::json!(x)
@@ -82,7 +87,7 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
         }
     };
     if a.json {
-        let o = serde_json::json!({
+        let mut o = serde_json::json!({
             "controller": name,
             "env": cfg.env.name(),
             "seed": seed,
@@ -93,6 +98,9 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
             "best_completion_time": value(m.best_completion_time),
             "mean_return": value(m.mean_return),
         });
+        if let Some(g) = &gap {
+            o["optimality_gap"] = super::eval::gap_json(g);
+        }
         println!("{o}");
     } else {
         println!("controller            {} ({})", name, controller_line(preset));
@@ -105,6 +113,9 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
             "success {:.4} · avg velocity {:.4} m/s · avg time {:.4} s · best time {:.4} s · return {:.4}",
             m.success_rate, m.avg_velocity, m.avg_completion_time, m.best_completion_time, m.mean_return
         );
+        if let Some(g) = &gap {
+            println!("{}", super::eval::gap_line(g));
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
