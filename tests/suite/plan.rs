@@ -297,6 +297,27 @@ fn eval_reports_the_gap_of_each_success() {
 }
 
 #[test]
+fn eval_of_the_pid_baseline_reports_its_gap_too() {
+    // The tuned PID laps the office in exactly 200 steps (5.000 s, results/baselines/); the
+    // office bound is 104 steps (2.600 s), so its gap is 200/104.
+    let (code, stdout, stderr) = run_flyonic(&[
+        "eval",
+        "--controller",
+        "pid-tuned",
+        "--env",
+        "office",
+        "--episodes",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let o: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let g = &o["optimality_gap"];
+    assert!((g["bound"][0].as_f64().unwrap() - 2.6).abs() < 1e-9, "{g}");
+    assert!((g["mean"].as_f64().unwrap() - 200.0 / 104.0).abs() < 1e-9, "{g}");
+}
+
+#[test]
 fn eval_matches_given_courses_to_their_episodes() {
     // Three courses of different lengths on more envs than courses: the report pairs each episode
     // with its own course (a mismatch of path lengths would be refused).
