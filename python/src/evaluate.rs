@@ -101,7 +101,9 @@ fn evaluate<'py>(
             &builtin
         }
     };
-    let table = env_table(env, policy.as_ref().map(|p| &p.loaded.config.env))?;
+    // A policy's default: its run's evaluation env (`[eval] env` over `[env]`), as `flyonic eval`.
+    let own = policy.as_ref().map(|p| p.loaded.config.eval_env_table());
+    let table = env_table(env, own.as_ref())?;
     let k = match episodes.map(|e| e.extract::<usize>()) {
         Some(Ok(k)) => k,
         // Negative or beyond usize.
@@ -139,7 +141,7 @@ fn evaluate<'py>(
         };
         let controller = preset.controller(flight.dt).map_err(to_py)?;
         let eps = py.detach(|| no_panic(|| fly_episodes(&controller, venv.as_mut(), k).map_err(to_py)))?;
-        return metrics_dict(py, &EvalMetrics::from_episodes(&eps));
+        return report(py, &choice, n, seed, &eps);
     }
     let mut rng = stream(seed, STREAM_EVAL);
     let eps = match policy.as_mut() {
@@ -178,7 +180,32 @@ fn evaluate<'py>(
             res.map_err(to_py)?
         }
     };
-    metrics_dict(py, &EvalMetrics::from_episodes(&eps))
+    report(py, &choice, n, seed, &eps)
+}
+
+/// The dict of `flyonic eval --json` for the episodes `eps` of `n` envs on `seed`: the metrics and,
+/// for the flight envs, the optimality gap (`{"mean", "min", "bound", "gap"}`, docs/planning.md).
+fn report<'py>(
+    py: Python<'py>,
+    choice: &EnvChoice,
+    n: usize,
+    seed: u64,
+    eps: &[flyonic::env::EpisodeSummary],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = metrics_dict(py, &EvalMetrics::from_episodes(eps))?;
+    let gap = py.detach(|| {
+        no_panic(|| flyonic::trainer::evaluate::optimality_gap(choice, None, n, seed, eps).map_err(to_py))
+    })?;
+    if let Some(g) = gap {
+        let list = |v: &[Option<f64>]| v.iter().map(|x| x.and_then(num)).collect::<Vec<_>>();
+        let o = PyDict::new(py);
+        o.set_item("mean", num(g.mean))?;
+        o.set_item("min", num(g.min))?;
+        o.set_item("bound", list(&g.bounds))?;
+        o.set_item("gap", list(&g.gaps))?;
+        d.set_item("optimality_gap", o)?;
+    }
+    Ok(d)
 }
 
 /// The metrics as a dict with the keys and values of `flyonic eval --json` (non-finite values as `None`).

@@ -14,6 +14,8 @@ import flyonic
 
 ROOT = Path(__file__).resolve().parents[2]
 KEYS = ["episodes", "success_rate", "avg_velocity", "avg_completion_time", "best_completion_time", "mean_return"]
+# Flight envs (quadrotor3d, office) add the optimality gap, as `flyonic eval --json` does.
+FLIGHT_KEYS = KEYS + ["optimality_gap"]
 
 
 def flyonic_cli():
@@ -45,7 +47,7 @@ def test_same_numbers_as_the_cli(policy, shipped, deterministic):
     extra = ["--deterministic"] if deterministic else []
     want = cli_eval(shipped, "--episodes", "24", "--seed", "5", *extra)
     got = flyonic.evaluate(policy, episodes=24, seed=5, deterministic=deterministic)
-    assert list(got) == KEYS
+    assert list(got) == FLIGHT_KEYS
     assert got == want
     assert got["episodes"] == 24 and got["success_rate"] > 0.5
 

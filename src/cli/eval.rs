@@ -124,35 +124,6 @@ pub(super) fn gap_line(g: &flyonic::plan::gap::Gaps) -> String {
     )
 }
 
-/// The optimality gap (docs/planning.md) of the flight episodes `eps`: their courses are the
-/// `given` ones (`--trajectories`, flown env by env) or drawn again from the seeded env streams.
-pub(super) fn optimality_gap(
-    choice: &EnvChoice,
-    given: Option<&[Vec<[f64; 3]>]>,
-    n_envs: usize,
-    seed: u64,
-    eps: &[flyonic::env::EpisodeSummary],
-) -> flyonic::Result<Option<flyonic::plan::gap::Gaps>> {
-    use flyonic::plan::gap;
-    // The bound is the nominal vehicle's: with randomised mass, thrust or gravity it is not a
-    // bound for the drawn vehicles, so no gap is reported (motor lag, delay and noise only slow the
-    // vehicle down and keep it valid).
-    let EnvChoice::Flight(cfg) = choice else {
-        return Ok(None);
-    };
-    if eps.iter().any(|e| e.drawn.is_some()) {
-        return Ok(None);
-    }
-    let courses = match given {
-        Some(c) => gap::given_course_order(c.len(), n_envs)
-            .into_iter()
-            .map(|i| c[i].iter().map(|p| flyonic::Vec3::from(*p)).collect())
-            .collect(),
-        None => gap::episode_courses(cfg, n_envs, seed, eps.len())?,
-    };
-    gap::gaps(cfg, &courses, eps).map(Some)
-}
-
 /// Run `flyonic eval`.
 pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
     let (Some(policy), None) = (&args.policy, &args.controller) else {
@@ -231,7 +202,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         &mut rng,
     )?;
     let m = EvalMetrics::from_episodes(&eps);
-    let gap = optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
+    let gap = flyonic::trainer::evaluate::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
     if args.json {
         let mut o = serde_json::json!({
             "episodes": m.episodes,

@@ -15,7 +15,9 @@
 //! Sums run env by env, episode by episode, so the numbers are bit-reproducible.
 
 use super::checkpoint::LoadedPolicy;
+use super::env_factory::EnvChoice;
 use crate::env::{EpisodeSummary, VecEnvironment};
+use crate::plan::gap::{self, Gaps};
 use crate::policy::Policy;
 use crate::{Error, Result};
 use rand_chacha::ChaCha8Rng;
@@ -215,6 +217,34 @@ pub fn evaluate(
         deterministic,
         rng,
     )?))
+}
+
+/// The optimality gap (docs/planning.md) of the flight episodes `eps`: their courses are the
+/// `given` ones (`--trajectories`, flown env by env) or drawn again from the seeded env streams.
+pub fn optimality_gap(
+    choice: &EnvChoice,
+    given: Option<&[Vec<[f64; 3]>]>,
+    n_envs: usize,
+    seed: u64,
+    eps: &[EpisodeSummary],
+) -> Result<Option<Gaps>> {
+    // The bound is the nominal vehicle's: with randomised mass, thrust or gravity it is not a
+    // bound for the drawn vehicles, so no gap is reported (motor lag, delay and noise only slow the
+    // vehicle down and keep it valid).
+    let EnvChoice::Flight(cfg) = choice else {
+        return Ok(None);
+    };
+    if eps.iter().any(|e| e.drawn.is_some()) {
+        return Ok(None);
+    }
+    let courses = match given {
+        Some(c) => gap::given_course_order(c.len(), n_envs)
+            .into_iter()
+            .map(|i| c[i].iter().map(|p| crate::Vec3::from(*p)).collect())
+            .collect(),
+        None => gap::episode_courses(cfg, n_envs, seed, eps.len())?,
+    };
+    gap::gaps(cfg, &courses, eps).map(Some)
 }
 
 #[cfg(test)]
