@@ -10,23 +10,16 @@ need the Python package."""
 
 import ctypes as C
 import csv
-import os
 import pathlib
 import subprocess
 
 import pytest
 
+from _support import first_file, flyonic_bin
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 INFO_LEN = 11  # FLYONIC_INFO_LEN
 ERR_NULL, ERR_INVALID, ERR_IO = -1, -2, -3
-
-
-def first_file(env_var, name, what):
-    candidates = [os.environ.get(env_var)] + [str(ROOT / "target" / p / name) for p in ("release", "debug")]
-    for c in candidates:
-        if c and os.path.isfile(c):
-            return c
-    pytest.skip(f"{name} is not built ({what}, or set {env_var})")
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +84,7 @@ class Env:
 
 
 def fly(tmp_path, *args):
-    binary = first_file("FLYONIC_BIN", "flyonic", "cargo build --release")
+    binary = flyonic_bin()
     out = tmp_path / "fly"
     subprocess.run([binary, "fly", "--out", str(out), *args], check=True, capture_output=True, text=True)
     with open(out / "trajectory.csv") as f:

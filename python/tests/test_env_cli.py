@@ -7,7 +7,6 @@ Needs the `flyonic` binary: $FLYONIC_BIN, or target/release|debug/flyonic of thi
 
 import csv
 import json
-import os
 import pathlib
 import subprocess
 
@@ -15,16 +14,9 @@ import numpy as np
 import pytest
 
 import flyonic
+from _support import flyonic_bin
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-
-
-def flyonic_bin():
-    candidates = [os.environ.get("FLYONIC_BIN")] + [str(ROOT / "target" / p / "flyonic") for p in ("release", "debug")]
-    for c in candidates:
-        if c and os.path.isfile(c) and os.access(c, os.X_OK):
-            return c
-    pytest.skip("the flyonic binary is not built (cargo build --release, or set FLYONIC_BIN)")
 
 
 def fly(tmp_path, *args):

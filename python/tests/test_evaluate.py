@@ -2,8 +2,6 @@
 callable wrapping it; the env given as a kind, a dict, TOML text or a file."""
 
 import json
-import os
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -11,6 +9,7 @@ import numpy as np
 import pytest
 
 import flyonic
+from _support import flyonic_bin
 
 ROOT = Path(__file__).resolve().parents[2]
 KEYS = ["episodes", "success_rate", "avg_velocity", "avg_completion_time", "best_completion_time", "mean_return"]
@@ -18,22 +17,8 @@ KEYS = ["episodes", "success_rate", "avg_velocity", "avg_completion_time", "best
 FLIGHT_KEYS = KEYS + ["optimality_gap"]
 
 
-def flyonic_cli():
-    """The `flyonic` binary: $FLYONIC_BIN, else the workspace's target/{release,debug}, else built by cargo."""
-    if os.environ.get("FLYONIC_BIN"):
-        return os.environ["FLYONIC_BIN"]
-    for profile in ("release", "debug"):
-        b = ROOT / "target" / profile / "flyonic"
-        if b.exists():
-            return str(b)
-    if shutil.which("cargo") is None:
-        pytest.skip("no flyonic binary and no cargo to build one (set FLYONIC_BIN)")
-    subprocess.run(["cargo", "build", "--release", "--bin", "flyonic"], cwd=ROOT, check=True)
-    return str(ROOT / "target" / "release" / "flyonic")
-
-
 def cli_eval(shipped, *args):
-    out = subprocess.run([flyonic_cli(), "eval", str(shipped), "--json", *args], check=True, capture_output=True, text=True)
+    out = subprocess.run([flyonic_bin(), "eval", str(shipped), "--json", *args], check=True, capture_output=True, text=True)
     return json.loads(out.stdout)
 
 

@@ -10,12 +10,13 @@ decimals, so both sides see the same numbers.
 Needs the `flyonic` binary ($FLYONIC_BIN, or target/release|debug/flyonic of this repository) and
 `onnxruntime` (pip install onnxruntime); skipped with a message otherwise. Does not need the bindings."""
 
-import os
 import pathlib
 import subprocess
 
 import numpy as np
 import pytest
+
+from _support import flyonic_bin
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -24,14 +25,6 @@ CHECKPOINTS = [
     "results/vtol2d_slow_improved/checkpoint.safetensors",
     "results/paper/vtol2d_slow/checkpoint.safetensors",  # faithful: no normalisation, no squash
 ]
-
-
-def flyonic_bin():
-    candidates = [os.environ.get("FLYONIC_BIN")] + [str(ROOT / "target" / p / "flyonic") for p in ("release", "debug")]
-    for c in candidates:
-        if c and os.path.isfile(c) and os.access(c, os.X_OK):
-            return c
-    pytest.skip("the flyonic binary is not built (cargo build --release, or set FLYONIC_BIN)")
 
 
 def onnxruntime():

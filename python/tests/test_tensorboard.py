@@ -8,12 +8,12 @@ repository, else built and run with `cargo run --release --quiet --`. Skipped wh
 
 import csv
 import math
-import os
-import shutil
 import subprocess
 from pathlib import Path
 
 import pytest
+
+from _support import flyonic_bin
 
 event_accumulator = pytest.importorskip(
     "tensorboard.backend.event_processing.event_accumulator",
@@ -21,18 +21,6 @@ event_accumulator = pytest.importorskip(
 )
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def flyonic_command():
-    if os.environ.get("FLYONIC_BIN"):
-        return [os.environ["FLYONIC_BIN"]]
-    for profile in ("release", "debug"):
-        exe = ROOT / "target" / profile / "flyonic"
-        if exe.is_file():
-            return [str(exe)]
-    if shutil.which("cargo") is None:
-        pytest.skip("no flyonic binary and no cargo to build one")
-    return ["cargo", "run", "--release", "--quiet", "--"]
 
 
 def read_csv(path):
@@ -43,7 +31,7 @@ def read_csv(path):
 def test_train_writes_events_readable_by_tensorboard(tmp_path):
     out = tmp_path / "run"
     done = subprocess.run(
-        flyonic_command() + ["train", "configs/point_mass.toml", "--out", str(out), "--quiet"],
+        [flyonic_bin()] + ["train", "configs/point_mass.toml", "--out", str(out), "--quiet"],
         cwd=ROOT,
         capture_output=True,
         text=True,
