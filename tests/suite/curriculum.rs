@@ -512,3 +512,45 @@ fn train_help_mentions_the_curriculum() {
         "{out}"
     );
 }
+
+/// `flyonic eval CHECKPOINT` flies the run's evaluation env by default (`[eval] env`, here the
+/// office track of the generalisation protocol), and `--env` still picks another.
+#[test]
+fn eval_of_a_checkpoint_defaults_to_the_runs_evaluation_env() {
+    let cfg = parse(
+        r#"
+[env]
+env = "quadrotor3d"
+[env.waypoints]
+generator = "horizontal"
+[policy]
+hidden = [8, 8]
+[ppo]
+num_envs = 8
+rollout_steps = 16
+minibatches = 1
+[train]
+total_steps = 16
+checkpoint_every = 16
+[eval]
+every = 0
+episodes = 1
+env = { env = "office" }
+"#,
+    );
+    let d = dir("eval-env");
+    train(&cfg, &opts(&d), &mut Silent).unwrap();
+    let ck = d.join("checkpoint.safetensors");
+    let env_line = |extra: &[&str]| {
+        let mut args = vec!["eval", ck.to_str().unwrap(), "--episodes", "1"];
+        args.extend_from_slice(extra);
+        let (code, out, err) = super::run_flyonic(&args);
+        assert_eq!(code, Some(0), "{err}");
+        out.lines()
+            .find(|l| l.starts_with("env "))
+            .unwrap_or_default()
+            .to_string()
+    };
+    assert!(env_line(&[]).contains("office"), "{}", env_line(&[]));
+    assert!(env_line(&["--env", "quadrotor3d"]).contains("quadrotor3d"));
+}
