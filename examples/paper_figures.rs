@@ -25,7 +25,7 @@ struct Panel {
     title: &'static str,
     column: &'static str,
     y_label: &'static str,
-    phases: [&'static str; 2],
+    phases: &'static [&'static str],
     marks: &'static [Mark],
 }
 
@@ -35,7 +35,7 @@ const PANELS: [Panel; 4] = [
         title: "(a) 2D tailsitter: success rate (faithful recipe)",
         column: "success_rate",
         y_label: "success rate",
-        phases: ["vtol2d_slow", "vtol2d_fast"],
+        phases: &["vtol2d_slow", "vtol2d_fast"],
         marks: &[Mark {
             label: "paper: > 90 % (slow)",
             value: 0.9,
@@ -47,7 +47,7 @@ const PANELS: [Panel; 4] = [
         title: "(b) 2D tailsitter: average velocity (faithful recipe)",
         column: "avg_velocity",
         y_label: "m/s",
-        phases: ["vtol2d_slow", "vtol2d_fast"],
+        phases: &["vtol2d_slow", "vtol2d_fast"],
         marks: &[
             Mark {
                 label: "paper: ≈ 3 m/s (slow)",
@@ -66,7 +66,7 @@ const PANELS: [Panel; 4] = [
         title: "(c) 3D quadrotor: success rate (faithful recipe)",
         column: "success_rate",
         y_label: "success rate",
-        phases: ["quadrotor3d_slow", "quadrotor3d_fast"],
+        phases: &["quadrotor3d_slow", "quadrotor3d_slow_relu", "quadrotor3d_fast"],
         marks: &[
             Mark {
                 label: "paper: 96–100 % (slow)",
@@ -85,7 +85,7 @@ const PANELS: [Panel; 4] = [
         title: "(d) 3D quadrotor: average velocity (faithful recipe)",
         column: "avg_velocity",
         y_label: "m/s",
-        phases: ["quadrotor3d_slow", "quadrotor3d_fast"],
+        phases: &["quadrotor3d_slow", "quadrotor3d_slow_relu", "quadrotor3d_fast"],
         marks: &[Mark {
             label: "paper: ≈ 4 m/s (fast)",
             value: 4.0,
