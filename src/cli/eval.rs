@@ -39,8 +39,10 @@ pub struct EvalArgs {
         conflicts_with = "deterministic"
     )]
     controller: Option<String>,
-    /// Evaluate on another environment: a kind (quadrotor3d, vtol2d, office, point_mass; the
-    /// trained phase is kept) or an env TOML file. Default: the run's evaluation env (`[eval] env`, else the training env).
+    /// Evaluate on another environment: a kind (quadrotor3d, vtol2d, office, point_mass: its
+    /// faithful env with the trained phase kept, or the training env itself when that is of this
+    /// kind) or an env TOML file. Default: the run's evaluation env (`[eval] env`, else the training
+    /// env).
     #[arg(long, value_name = "KIND|FILE")]
     env: Option<String>,
     /// Test episodes (default: the training config's eval.episodes, 200; office 30).
