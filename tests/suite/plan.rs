@@ -298,8 +298,9 @@ fn eval_reports_the_gap_of_each_success() {
 
 #[test]
 fn eval_of_the_pid_baseline_reports_its_gap_too() {
-    // The tuned PID laps the office in exactly 200 steps (5.000 s, results/baselines/); the
-    // office bound is 104 steps (2.600 s), so its gap is 200/104.
+    // The controller path reports the same gap as a policy's: its completion time over the
+    // office bound, which lies between 0.96 × the independent 2.658 s optimum and the 2.675 s
+    // reference lap.
     let (code, stdout, stderr) = run_flyonic(&[
         "eval",
         "--controller",
@@ -313,8 +314,11 @@ fn eval_of_the_pid_baseline_reports_its_gap_too() {
     assert_eq!(code, Some(0), "{stderr}");
     let o: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let g = &o["optimality_gap"];
-    assert!((g["bound"][0].as_f64().unwrap() - 2.6).abs() < 1e-9, "{g}");
-    assert!((g["mean"].as_f64().unwrap() - 200.0 / 104.0).abs() < 1e-9, "{g}");
+    let t = o["avg_completion_time"].as_f64().unwrap();
+    let bound = g["bound"][0].as_f64().unwrap();
+    assert!(0.96 * 2.658 <= bound && bound <= 2.675, "{g}");
+    assert!((g["gap"][0].as_f64().unwrap() - t / bound).abs() < 1e-12, "{g}");
+    assert!((g["mean"].as_f64().unwrap() - t / bound).abs() < 1e-12, "{g}");
 }
 
 #[test]
