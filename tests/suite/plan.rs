@@ -316,7 +316,7 @@ fn eval_of_the_pid_baseline_reports_its_gap_too() {
     let g = &o["optimality_gap"];
     let t = o["avg_completion_time"].as_f64().unwrap();
     let bound = g["bound"][0].as_f64().unwrap();
-    assert!(0.96 * 2.658 <= bound && bound <= 2.675, "{g}");
+    assert!((0.96 * 2.658..=2.675).contains(&bound), "{g}");
     assert!((g["gap"][0].as_f64().unwrap() - t / bound).abs() < 1e-12, "{g}");
     assert!((g["mean"].as_f64().unwrap() - t / bound).abs() < 1e-12, "{g}");
 }
