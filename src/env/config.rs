@@ -15,6 +15,7 @@
 //! next_next_after_last = "keep"  # keep | zero (observation 19–21 / 10–11 after the last waypoint)
 //! crash_penalty = 0.0          # shaping, off by default: paid once when an episode ends by a failure
 //! time_penalty = 0.0           # shaping, off by default: paid in every step
+//! waypoint_bonus = "distance"  # distance | flat (shaping): r_wp = exp(−d/r_tol) or 1
 //! rotation_coefficients = "series"  # series | quotient: how sin n/n, (1 − cos n)/n² are evaluated
 //!
 //! [fast]                       # the phase constants of the reward
@@ -29,6 +30,7 @@
 //! ```
 
 use super::dynamics::{Delay, Motor, Noise, Randomize};
+use super::reward::WaypointBonus;
 use crate::error::{Error, Result};
 use crate::integrate::{RotationCoefficients, GRAVITY_W};
 use crate::params::Coefficients;
@@ -476,6 +478,10 @@ pub struct EnvConfig {
     /// reward of every step, so that each step an episode lasts costs this much. `≥ 0`.
     #[serde(default)]
     pub time_penalty: f64,
+    /// Shape of the waypoint bonus: `distance` (default, the original's `exp(−d/r_tol)`) or `flat`
+    /// (reward shaping: the full k_wp anywhere inside the ball).
+    #[serde(default)]
+    pub waypoint_bonus: WaypointBonus,
     /// Domain randomisation, off by default (`None`; an empty table draws nothing): per-episode
     /// scales of the model's nominal values (docs/environments.md, Domain randomisation).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -519,6 +525,7 @@ impl EnvConfig {
             rotation_coefficients: RotationCoefficients::Series,
             crash_penalty: 0.0,
             time_penalty: 0.0,
+            waypoint_bonus: WaypointBonus::Distance,
             randomize: None,
             noise: None,
             motor: None,

@@ -2,11 +2,27 @@
 //! `docs/environments.md`).
 
 use super::config::{Phase, PhaseParams};
+use serde::{Deserialize, Serialize};
 
 /// Weight of the progress term, `k_p = 5·s` (slow) or `5·s / L` (fast).
 pub const K_PROGRESS: f64 = 5.0;
 /// Weight of the waypoint bonus, `k_wp = 50`.
 pub const K_WAYPOINT: f64 = 50.0;
+
+/// How the waypoint bonus `k_wp·r_wp` depends on where the waypoint is reached (env config key
+/// `waypoint_bonus`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WaypointBonus {
+    /// Default, the original's: `r_wp = exp(−‖x − w‖/r_tol)`, 1 at the centre of the ball and
+    /// e⁻¹ ≈ 0.37 at its edge, so the bonus pays for flying through the centre.
+    #[default]
+    Distance,
+    /// Reward shaping, not in the original: `r_wp = 1` wherever in the ball the waypoint is
+    /// reached. A minimum-time lap touches the balls near their edge; with `distance` that costs
+    /// up to 0.63·k_wp ≈ 32 per waypoint, far more than the few steps it saves are worth.
+    Flat,
+}
 
 /// The reward constants of one environment and phase.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,6 +37,8 @@ pub struct RewardParams {
     pub r_tol: f64,
     /// Height below which the fall penalty 1 is paid: 0 m (3D), −2 m (2D).
     pub fall_height: f64,
+    /// Shape of `r_wp`.
+    pub waypoint_bonus: WaypointBonus,
 }
 
 /// Everything the reward reads from the environment after a step.
@@ -70,7 +88,8 @@ pub fn scale(c: &PhaseParams, speed: f64, off_path: f64) -> f64 {
 
 /// `reward = k_p·r_p + k_s·r_s + k_wp·r_wp − k_ω·n_ω − fall` with
 /// `k_p = 5s`, `r_p = progress − progress_prev`, `k_s = s·(2·v_max·Δt)/L`, `r_s = progress`,
-/// `k_wp = 50`, `r_wp = exp(−‖x − w_reached‖/r_tol)` in the step a waypoint is reached (else 0),
+/// `k_wp = 50`, `r_wp = exp(−‖x − w_reached‖/r_tol)` in the step a waypoint is reached (else 0;
+/// 1 with [`WaypointBonus::Flat`]),
 /// `n_ω` the body-rate measure, `fall = 1` below the fall height; in the fast phase k_p and k_s are
 /// divided by L once more (k_p = 5s/L, k_s = 2·v_max·Δt·s/L²).
 #[inline]
@@ -81,9 +100,10 @@ pub fn reward(p: &RewardParams, r: &RewardInputs) -> f64 {
     let r_p = r.progress - r.progress_prev;
     let mut k_s = s * (2.0 * c.v_max * p.dt) / r.norm_way;
     let r_s = r.progress;
-    let r_wp = match r.reached_distance {
-        Some(d) => (-d / p.r_tol).exp(),
-        None => 0.0,
+    let r_wp = match (r.reached_distance, p.waypoint_bonus) {
+        (Some(d), WaypointBonus::Distance) => (-d / p.r_tol).exp(),
+        (Some(_), WaypointBonus::Flat) => 1.0,
+        (None, _) => 0.0,
     };
     let fall = if r.height < p.fall_height { 1.0 } else { 0.0 };
     if p.phase == Phase::Fast {
@@ -107,6 +127,7 @@ mod tests {
             dt: 0.025,
             r_tol: 0.5,
             fall_height: 0.0,
+            waypoint_bonus: WaypointBonus::Distance,
         }
     }
 
@@ -146,5 +167,32 @@ mod tests {
         let low = RewardInputs { height: -0.1, ..r };
         let d = reward(&params(Phase::Slow), &r) - reward(&params(Phase::Slow), &low);
         assert!((d - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn flat_waypoint_bonus_pays_k_wp_anywhere_in_the_ball() {
+        // Reached at 0.25 m and at 0.499 m: flat pays 50 both times, distance 50·exp(−d/0.5);
+        // every other term is the same, and no bonus is paid in a step without a waypoint.
+        let flat = RewardParams {
+            waypoint_bonus: WaypointBonus::Flat,
+            ..params(Phase::Fast)
+        };
+        let r = RewardInputs {
+            speed: 6.0,
+            off_path: 0.2,
+            progress: 2.0,
+            progress_prev: 1.8,
+            norm_way: 10.0,
+            reached_distance: Some(0.25),
+            body_rate: 1.0,
+            height: 1.0,
+        };
+        for d in [0.25, 0.499] {
+            let r = RewardInputs { reached_distance: Some(d), ..r };
+            let gap = reward(&flat, &r) - reward(&params(Phase::Fast), &r);
+            assert!((gap - 50.0 * (1.0 - (-d / 0.5f64).exp())).abs() < 1e-12, "{d}");
+        }
+        let none = RewardInputs { reached_distance: None, ..r };
+        assert_eq!(reward(&flat, &none), reward(&params(Phase::Fast), &none));
     }
 }

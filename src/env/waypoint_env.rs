@@ -203,6 +203,7 @@ impl<V: Vehicle> WaypointEnv<V> {
                 dt: cfg.dt,
                 r_tol: cfg.r_tol,
                 fall_height: V::FALL_HEIGHT,
+                waypoint_bonus: cfg.waypoint_bonus,
             },
             limits: Limits {
                 z_min: V::Z_MIN,

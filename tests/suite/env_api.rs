@@ -395,6 +395,53 @@ fn crash_penalty_is_paid_once_and_only_for_failures() {
     assert!(e.contains("crash_penalty") && e.contains(">= 0"), "{e}");
 }
 
+/// `waypoint_bonus = "flat"` (shaping) changes the reward of the step that reaches a waypoint and
+/// no other: a zero-thrust fall from rest towards a target 0.9 m below reaches it about 0.5 m
+/// before its centre; there the flat bonus exceeds the original's by `50·(1 − exp(−d/r_tol))`,
+/// with `d` the distance of the position after that step. The key parses from TOML, and a wrong
+/// value names the field.
+#[test]
+fn flat_waypoint_bonus_changes_only_the_reaching_step() {
+    let course = [0.0, -0.9, -1.8, -2.7, -3.6].map(|z| Vec3::new(0.0, 0.0, z));
+    let flat = EnvConfig::from_toml_str("env = \"quadrotor3d\"\nwaypoint_bonus = \"flat\"", "test").unwrap();
+    assert_eq!(flat.waypoint_bonus, flyonic::env::reward::WaypointBonus::Flat);
+    let mut env = Quadrotor3d::new(&flat).unwrap();
+    env.reset_with_waypoints(&course).unwrap();
+    let mut reach = None;
+    for k in 0..1000 {
+        let (reached, done) = {
+            let s = env.step(&[0.0; 4]).unwrap();
+            (s.info.reached_in_step, s.done())
+        };
+        if reached {
+            reach = Some((k, (env.state().x_w - course[1]).norm()));
+        }
+        if done {
+            break;
+        }
+    }
+    let (k_reach, d) = reach.expect("the fall reaches the first target");
+    assert!(d < 0.5 && d > 0.4, "reached at {d} m");
+    let (a, b) = (
+        zero_thrust_rewards(&EnvConfig::quadrotor3d(), &course, 1000),
+        zero_thrust_rewards(&flat, &course, 1000),
+    );
+    assert_eq!(a.len(), b.len());
+    for (k, ((ra, ea), (rb, eb))) in a.iter().zip(&b).enumerate() {
+        assert_eq!(ea, eb, "step {}", k + 1);
+        if k == k_reach {
+            let want = 50.0 * (1.0 - (-d / 0.5f64).exp());
+            assert!((rb - ra - want).abs() < 1e-9, "step {}: {} vs {want}", k + 1, rb - ra);
+        } else {
+            assert_eq!(ra, rb, "step {}", k + 1);
+        }
+    }
+    let e = EnvConfig::from_toml_str("env = \"office\"\nwaypoint_bonus = \"centre\"", "test")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("waypoint_bonus") && e.contains("flat"), "{e}");
+}
+
 /// `time_penalty` (shaping, off by default) is paid in every step: the free fall of the test above
 /// with the penalty 0.25 has every reward 0.25 lower, the same length and the same end. On the
 /// vectorised path a NaN action ends the episode with the reward `−time_penalty − crash_penalty`.
