@@ -164,6 +164,21 @@ def test_check_env_passes(kind, phase, render_mode):
     assert other == []
 
 
+def test_rescaled_actions_silence_the_action_space_recommendation():
+    # docs/python.md, check_env: Gymnasium's own RescaleAction gives an agent [-1, 1] actions; the
+    # action-space recommendation then goes away, and -1 / +1 reach the env as the ends of the
+    # effective range.
+    env = gym.wrappers.RescaleAction(flyonic.make("quadrotor3d"), -1.0, 1.0)
+    assert np.all(env.action_space.low == -1.0) and np.all(env.action_space.high == 1.0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env)
+    messages = [str(w.message) for w in caught]
+    assert not any(RECOMMENDATIONS[0] in m for m in messages), messages
+    inner = env.unwrapped.action_space
+    assert np.allclose(env.action(np.ones(4)), inner.high) and np.allclose(env.action(-np.ones(4)), inner.low)
+
+
 def test_randomised_parameters_are_in_info():
     # docs/environments.md, Domain randomisation: the episode's scales in info["drawn"], from the
     # reset seed; absent without randomisation.
