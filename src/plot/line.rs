@@ -254,8 +254,11 @@ impl LineChart {
             ));
         }
         if legend.len() > 1 {
-            // Top right unless more data points lie under the box there than at the bottom right.
-            let (lx, box_h) = (LEFT + pw - 190.0, 16.0 * legend.len() as f64 + 4.0);
+            // Top right unless more data points lie under the box there than at the bottom right;
+            // as wide as the longest label (about 6.6 px per character at the 12 px font).
+            let longest = legend.iter().map(|(_, l)| l.chars().count()).max().unwrap_or(0);
+            let box_w = (30.0 + 6.6 * longest as f64).max(184.0);
+            let (lx, box_h) = (LEFT + pw - box_w - 6.0, 16.0 * legend.len() as f64 + 4.0);
             let under = |top: f64| {
                 self.finite_points()
                     .filter(|&&(x, y)| sx(x) >= lx - 4.0 && (top..=top + box_h).contains(&sy(y)))
@@ -265,7 +268,7 @@ impl LineChart {
             let by = if under(bottom) < under(top) { bottom } else { top };
             let _ = writeln!(
                 s,
-                r#"<rect x="{:.1}" y="{by:.1}" width="184" height="{box_h:.1}" fill="white" fill-opacity="0.85" stroke="none"/>"#,
+                r#"<rect x="{:.1}" y="{by:.1}" width="{box_w:.1}" height="{box_h:.1}" fill="white" fill-opacity="0.85" stroke="none"/>"#,
                 lx - 4.0,
             );
             for (k, (swatch, label)) in legend.iter().enumerate() {
