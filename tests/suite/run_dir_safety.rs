@@ -188,10 +188,12 @@ fn two_runs_on_one_directory_one_is_refused_naming_the_other() {
     let log = text(&d.join(winner_log));
     assert_eq!(s.code(), Some(130), "{log}");
     // The hint names a command that works where the binary is not installed (tests run it from
-    // cargo's target directory), with the config, directory and overrides.
+    // cargo's target directory, `--release` when that is the release one), with the config,
+    // directory and overrides.
+    let profile = if cfg!(debug_assertions) { "" } else { " --release" };
     assert!(
         log.contains(&format!(
-            "resume with: cargo run -- train {} --out {} --steps 1000000000 --resume",
+            "resume with: cargo run{profile} -- train {} --out {} --steps 1000000000 --resume",
             cfg.display(),
             out.display()
         )) && log.contains("cargo install --path ."),
