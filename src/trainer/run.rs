@@ -253,7 +253,10 @@ fn snapshot_path(out: &Path, cfg: &TrainConfig, step: u64) -> Option<PathBuf> {
 
 /// Take the run directory's lock (module docs) and write our PID into it; the lock lasts as
 /// long as the returned file is open. On a file system without locks the run goes on unlocked,
-/// with the returned warning.
+/// with the returned warning. A lock held under this very process's PID is tried again for up to
+/// a second before it is refused: a run of this process that has just ended may still hold it
+/// through a child that another thread forked meanwhile, which keeps a copy of the descriptor
+/// until it execs.
 fn lock_run_dir(out: &Path) -> Result<(std::fs::File, Option<String>)> {
     let path = out.join(".lock");
     let mut file = std::fs::OpenOptions::new()
@@ -266,24 +269,36 @@ fn lock_run_dir(out: &Path) -> Result<(std::fs::File, Option<String>)> {
     #[cfg(unix)]
     let warning = {
         use std::os::fd::AsRawFd;
+        let ours = std::process::id().to_string();
+        let mut tries = 0;
         // SAFETY: `flock` on a descriptor this function owns (open until `file` is dropped).
-        match unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } {
-            0 => None,
-            _ => match std::io::Error::last_os_error() {
+        let lock = || unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+        loop {
+            if lock() == 0 {
+                break None;
+            }
+            match std::io::Error::last_os_error() {
                 e if e.kind() == std::io::ErrorKind::WouldBlock => {
+                    let holder = lock_holder(&path);
+                    tries += 1;
+                    if holder == ours && tries < 50 {
+                        std::thread::sleep(Duration::from_millis(20));
+                        continue;
+                    }
                     return Err(Error::Other(format!(
-                        "{} is in use by another `flyonic train` (PID {}); wait for it to end, stop it, or \
+                        "{} is in use by another `flyonic train` (PID {holder}); wait for it to end, stop it, or \
                          choose another --out",
                         out.display(),
-                        lock_holder(&path)
-                    )))
+                    )));
                 }
-                e => Some(format!(
-                    "cannot lock {} ({e}); make sure no other run writes into {}",
-                    path.display(),
-                    out.display()
-                )),
-            },
+                e => {
+                    break Some(format!(
+                        "cannot lock {} ({e}); make sure no other run writes into {}",
+                        path.display(),
+                        out.display()
+                    ))
+                }
+            }
         }
     };
     #[cfg(not(unix))]
