@@ -16,7 +16,6 @@
 //! crash_penalty = 0.0          # shaping, off by default: paid once when an episode ends by a failure
 //! time_penalty = 0.0           # shaping, off by default: paid in every step
 //! waypoint_bonus = "distance"  # distance | flat (shaping): r_wp = exp(−d/r_tol) or 1
-//! progress_reward = 0.0        # shaping, off by default: paid per metre of progress
 //! rotation_coefficients = "series"  # series | quotient: how sin n/n, (1 − cos n)/n² are evaluated
 //!
 //! [fast]                       # the phase constants of the reward
@@ -479,13 +478,6 @@ pub struct EnvConfig {
     /// reward of every step, so that each step an episode lasts costs this much. `≥ 0`.
     #[serde(default)]
     pub time_penalty: f64,
-    /// Reward shaping, off by default (0; not in the original): paid per metre of progress along
-    /// the path in every step, `progress_reward·(progress − progress_prev)`. It is (up to γ) the
-    /// potential-based shaping of the potential `progress_reward·progress`, so it leaves the best
-    /// policy of a long horizon unchanged, but pays for speed in the step that flies it, where a
-    /// `time_penalty` pays only at the end of the episode. `≥ 0`.
-    #[serde(default)]
-    pub progress_reward: f64,
     /// Shape of the waypoint bonus: `distance` (default, the original's `exp(−d/r_tol)`) or `flat`
     /// (reward shaping: the full k_wp anywhere inside the ball).
     #[serde(default)]
@@ -534,7 +526,6 @@ impl EnvConfig {
             crash_penalty: 0.0,
             time_penalty: 0.0,
             waypoint_bonus: WaypointBonus::Distance,
-            progress_reward: 0.0,
             randomize: None,
             noise: None,
             motor: None,
@@ -680,7 +671,6 @@ impl EnvConfig {
         for (field, v) in [
             ("crash_penalty", self.crash_penalty),
             ("time_penalty", self.time_penalty),
-            ("progress_reward", self.progress_reward),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::invalid(field, v, "must be finite and >= 0"));

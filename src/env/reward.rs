@@ -88,8 +88,8 @@ pub fn scale(c: &PhaseParams, speed: f64, off_path: f64) -> f64 {
 
 /// `reward = k_p·r_p + k_s·r_s + k_wp·r_wp − k_ω·n_ω − fall` with
 /// `k_p = 5s`, `r_p = progress − progress_prev`, `k_s = s·(2·v_max·Δt)/L`, `r_s = progress`,
-/// `k_wp = 50`, `r_wp = exp(−‖x − w_reached‖/r_tol)` in the step a waypoint is reached (else 0;
-/// 1 with [`WaypointBonus::Flat`]),
+/// `k_wp = 50`, `r_wp = exp(−‖x − w_reached‖/r_tol)` (1 with [`WaypointBonus::Flat`]) in the step
+/// a waypoint is reached, 0 in every other step,
 /// `n_ω` the body-rate measure, `fall = 1` below the fall height; in the fast phase k_p and k_s are
 /// divided by L once more (k_p = 5s/L, k_s = 2·v_max·Δt·s/L²).
 #[inline]

@@ -397,9 +397,6 @@ impl<V: Vehicle> WaypointEnv<V> {
             end.truncated = false;
             end.reason = Some(EndReason::NonFinite);
         }
-        if self.cfg.progress_reward != 0.0 {
-            reward += self.cfg.progress_reward * (self.progress - self.progress_prev);
-        }
         reward -= self.cfg.time_penalty;
         if end.reason.is_some_and(EndReason::is_failure) {
             reward -= self.cfg.crash_penalty;

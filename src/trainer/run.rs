@@ -285,9 +285,13 @@ fn lock_run_dir(out: &Path) -> Result<(std::fs::File, Option<String>)> {
                         std::thread::sleep(Duration::from_millis(20));
                         continue;
                     }
+                    let who = if holder == ours {
+                        format!("another run in this process (PID {holder}), or a child it forked")
+                    } else {
+                        format!("another `flyonic train` (PID {holder})")
+                    };
                     return Err(Error::Other(format!(
-                        "{} is in use by another `flyonic train` (PID {holder}); wait for it to end, stop it, or \
-                         choose another --out",
+                        "{} is in use by {who}; wait for it to end, stop it, or choose another --out",
                         out.display(),
                     )));
                 }

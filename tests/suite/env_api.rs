@@ -442,49 +442,6 @@ fn flat_waypoint_bonus_changes_only_the_reaching_step() {
     assert!(e.contains("waypoint_bonus") && e.contains("flat"), "{e}");
 }
 
-/// `progress_reward` (shaping, off by default) adds `progress_reward·(progress − progress_prev)` to
-/// every step's reward: on the zero-thrust fall towards targets below, the rewards differ from
-/// the plain ones by exactly that, with the progress of each step from the step info; a negative
-/// value is refused.
-#[test]
-fn progress_reward_pays_each_steps_progress() {
-    let course = [0.0, -0.9, -1.8, -2.7, -3.6].map(|z| Vec3::new(0.0, 0.0, z));
-    let shaped = EnvConfig {
-        progress_reward: 12.5,
-        ..EnvConfig::quadrotor3d()
-    };
-    let mut env = Quadrotor3d::new(&shaped).unwrap();
-    env.reset_with_waypoints(&course).unwrap();
-    let mut progress = vec![0.0];
-    loop {
-        let (p, done) = {
-            let s = env.step(&[0.0; 4]).unwrap();
-            (s.info.progress, s.done())
-        };
-        progress.push(p);
-        if done {
-            break;
-        }
-    }
-    let (a, b) = (
-        zero_thrust_rewards(&EnvConfig::quadrotor3d(), &course, 1000),
-        zero_thrust_rewards(&shaped, &course, 1000),
-    );
-    assert_eq!((a.len(), b.len()), (progress.len() - 1, progress.len() - 1));
-    assert!(progress[progress.len() - 1] > 0.5, "the fall makes progress");
-    for (k, ((ra, ea), (rb, eb))) in a.iter().zip(&b).enumerate() {
-        assert_eq!(ea, eb);
-        let want = ra + 12.5 * (progress[k + 1] - progress[k]);
-        assert!((rb - want).abs() < 1e-12, "step {}: {rb} vs {want}", k + 1);
-    }
-    let bad = EnvConfig {
-        progress_reward: -1.0,
-        ..EnvConfig::quadrotor3d()
-    };
-    let e = err(Quadrotor3d::new(&bad));
-    assert!(e.contains("progress_reward") && e.contains(">= 0"), "{e}");
-}
-
 /// `time_penalty` (shaping, off by default) is paid in every step: the free fall of the test above
 /// with the penalty 0.25 has every reward 0.25 lower, the same length and the same end. On the
 /// vectorised path a NaN action ends the episode with the reward `−time_penalty − crash_penalty`.
