@@ -188,11 +188,17 @@ mod tests {
             height: 1.0,
         };
         for d in [0.25, 0.499] {
-            let r = RewardInputs { reached_distance: Some(d), ..r };
+            let r = RewardInputs {
+                reached_distance: Some(d),
+                ..r
+            };
             let gap = reward(&flat, &r) - reward(&params(Phase::Fast), &r);
             assert!((gap - 50.0 * (1.0 - (-d / 0.5f64).exp())).abs() < 1e-12, "{d}");
         }
-        let none = RewardInputs { reached_distance: None, ..r };
+        let none = RewardInputs {
+            reached_distance: None,
+            ..r
+        };
         assert_eq!(reward(&flat, &none), reward(&params(Phase::Fast), &none));
     }
 }

@@ -431,7 +431,12 @@ fn flat_waypoint_bonus_changes_only_the_reaching_step() {
         assert_eq!(ea, eb, "step {}", k + 1);
         if k == k_reach {
             let want = 50.0 * (1.0 - (-d / 0.5f64).exp());
-            assert!((rb - ra - want).abs() < 1e-9, "step {}: {} vs {want}", k + 1, rb - ra);
+            assert!(
+                (rb - ra - want).abs() < 1e-9,
+                "step {}: {} vs {want}",
+                k + 1,
+                rb - ra
+            );
         } else {
             assert_eq!(ra, rb, "step {}", k + 1);
         }
