@@ -215,15 +215,33 @@ const MAY_DIFFER: [&str; 7] = [
     "eval.every",
 ];
 
+/// The faithful config a run directory of `results/paper/` was made from: its name, or its name
+/// less a `_seed<N>` suffix (a repeat of the phase with another seed).
+fn phase_of(dir_name: &str) -> Option<&'static Phase> {
+    let base = match dir_name.rsplit_once("_seed") {
+        Some((base, n)) if !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()) => base,
+        _ => dir_name,
+    };
+    PHASES.iter().find(|p| p.name == base)
+}
+
 #[test]
 fn paper_runs_differ_from_their_faithful_config_only_in_schedule_keys() {
     let dir = root().join("results/paper");
     let mut checked = Vec::new();
-    for p in &PHASES {
-        let run = dir.join(p.name).join("config.toml");
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let entry = entry.unwrap();
+        let run = entry.path().join("config.toml");
         if !run.exists() {
             continue;
         }
+        let name = entry.file_name().into_string().unwrap();
+        let p = phase_of(&name).unwrap_or_else(|| {
+            panic!(
+                "{}: no faithful config configs/<phase>.toml for this run",
+                run.display()
+            )
+        });
         let shipped = leaves(&load(&root().join("configs").join(format!("{}.toml", p.name))));
         let used = leaves(&load(&run));
         let keys: std::collections::BTreeSet<&String> = shipped.keys().chain(used.keys()).collect();
@@ -239,13 +257,19 @@ fn paper_runs_differ_from_their_faithful_config_only_in_schedule_keys() {
                 );
             }
         }
-        checked.push(p.name);
+        checked.push(name);
     }
-    // The 2D curriculum is shipped; the 3D phases join as their runs are committed.
-    for needed in ["vtol2d_slow", "vtol2d_fast"] {
+    // Every phase of the curriculum has its run.
+    for p in &PHASES {
         assert!(
-            checked.contains(&needed),
-            "results/paper/{needed}/config.toml is missing"
+            checked.iter().any(|c| c == p.name),
+            "results/paper/{}/config.toml is missing",
+            p.name
         );
     }
+    assert_eq!(
+        phase_of("quadrotor3d_slow_seed2").map(|p| p.name),
+        Some("quadrotor3d_slow")
+    );
+    assert!(phase_of("quadrotor3d_slow_seed").is_none() && phase_of("tuned").is_none());
 }
