@@ -1218,10 +1218,16 @@ mod tests {
         let (held, warning) = lock_run_dir(&d).unwrap();
         assert_eq!(warning, None);
         assert_eq!(read(&d, ".lock"), format!("{}\n", std::process::id()));
-        // A second lock (here from the same process: flock locks belong to the open file) fails.
+        // A second lock (here from the same process: flock locks belong to the open file) fails,
+        // after the retries for a holder under our own PID (49 sleeps of 20 ms), naming this process.
+        let t = std::time::Instant::now();
         let e = lock_run_dir(&d).unwrap_err().to_string();
+        assert!(t.elapsed() >= Duration::from_millis(980), "{:?}", t.elapsed());
         assert!(
-            e.contains(&format!("(PID {})", std::process::id())) && e.contains("--out"),
+            e.contains(&format!(
+                "another run in this process (PID {})",
+                std::process::id()
+            )) && e.contains("--out"),
             "{e}"
         );
         let e = train(&toy(10), &fresh_opts(&d), &mut Silent)
