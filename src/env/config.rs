@@ -30,6 +30,7 @@
 //! ```
 
 use super::dynamics::{Delay, Motor, Noise, Randomize};
+use super::reference_starts::ReferenceStarts;
 use super::reward::WaypointBonus;
 use crate::error::{Error, Result};
 use crate::integrate::{RotationCoefficients, GRAVITY_W};
@@ -495,6 +496,11 @@ pub struct EnvConfig {
     /// Action delay, off by default (docs/environments.md, Action delay).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub delay: Option<Delay>,
+    /// Reference-state initialisation, a training device, off by default (docs/environments.md,
+    /// Reference starts): with this probability a reset starts from a state of a recorded lap of
+    /// the fixed course. Needs fixed waypoints and none of `randomize`, `noise`, `motor`, `delay`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_starts: Option<ReferenceStarts>,
 }
 
 impl EnvConfig {
@@ -530,6 +536,7 @@ impl EnvConfig {
             noise: None,
             motor: None,
             delay: None,
+            reference_starts: None,
         }
     }
 
@@ -741,6 +748,29 @@ impl EnvConfig {
             self.noise.as_ref(),
             self.motor.as_ref(),
         )?;
+        if let Some(rs) = &self.reference_starts {
+            rs.validate("reference_starts")?;
+            if !matches!(self.waypoints.resolve()?, WaypointSource::Fixed(_)) {
+                return Err(Error::invalid(
+                    "reference_starts",
+                    "set",
+                    "needs a fixed course (waypoints.points): a lap is recorded on one course",
+                ));
+            }
+            let on = [
+                ("randomize", self.randomize.is_some()),
+                ("noise", self.noise.is_some()),
+                ("motor", self.motor.is_some()),
+                ("delay", self.delay.is_some()),
+            ];
+            if let Some((name, _)) = on.iter().find(|(_, on)| *on) {
+                return Err(Error::invalid(
+                    "reference_starts",
+                    "set",
+                    format!("cannot be combined with [{name}]: the lap is replayed on the nominal model"),
+                ));
+            }
+        }
         let r = init.rotation_matrix();
         let err = crate::rotation::orthonormality_error(&r);
         if err > 1e-9 || r.determinant() <= 0.0 {

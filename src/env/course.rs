@@ -166,6 +166,18 @@ impl Course {
         self.reached_count = 1;
     }
 
+    /// Back to the start of the episode with targets `0..next` already reached (`1 ≤ next < N`;
+    /// a reset on a recorded lap, `reference_starts`).
+    pub fn restart_at(&mut self, next: usize) {
+        debug_assert!((1..self.n_targets).contains(&next));
+        self.restart();
+        for r in &mut self.reached[1..next] {
+            *r = true;
+        }
+        self.next = next;
+        self.reached_count = next;
+    }
+
     /// All N + 1 points.
     pub fn points(&self) -> &[Vec3] {
         &self.points

@@ -16,6 +16,7 @@ pub mod course;
 pub mod dynamics;
 pub mod observation;
 pub mod quadrotor3d;
+pub mod reference_starts;
 pub mod reward;
 pub mod rollout;
 pub mod termination;

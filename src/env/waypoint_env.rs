@@ -7,12 +7,13 @@ use super::api::{BoxSpace, EnvSpec, Environment, Step, StepInfo};
 use super::config::{EnvConfig, EnvKind, NextNextAfterLast, StartPosition, WaypointSource};
 use super::course::{Course, Projection};
 use super::dynamics::{MotorInput, Scales};
+use super::reference_starts::LapState;
 use super::reward::{self, RewardInputs, RewardParams};
 use super::termination::{self, EndReason, Limits, TerminationInputs};
 use crate::error::{Error, Result};
 use crate::integrate::{RigidBodyState, SimpleOptions};
 use crate::Vec3;
-use rand::RngCore;
+use rand::{Rng, RngCore};
 use serde::{Deserialize, Serialize};
 
 mod snapshot;
@@ -166,6 +167,8 @@ pub struct WaypointEnv<V: Vehicle> {
     status: Status,
     /// The optional dynamics (randomisation, noise, motor lag, delay); `None` when all are off.
     actuation: Option<Box<Actuation<V>>>,
+    /// `reference_starts`: its probability and the replayed lap's states; `None` when off.
+    reference: Option<(f64, Vec<LapState>)>,
 }
 
 impl<V: Vehicle> WaypointEnv<V> {
@@ -188,7 +191,7 @@ impl<V: Vehicle> WaypointEnv<V> {
         };
         let n = cfg.num_waypoints + 1;
         let actuation = Actuation::new(cfg, &vehicle).map(Box::new);
-        Ok(WaypointEnv {
+        let mut env = WaypointEnv {
             vehicle,
             cfg: cfg.clone(),
             source,
@@ -230,7 +233,82 @@ impl<V: Vehicle> WaypointEnv<V> {
             episode_return: 0.0,
             status: Status::NotStarted,
             actuation,
-        })
+            reference: None,
+        };
+        if let Some(rs) = &cfg.reference_starts {
+            let actions = rs.read_actions(V::ACTION_DIM, "reference_starts")?;
+            let lap = env.replay_lap(&actions, &rs.actions)?;
+            env.reference = Some((rs.probability, lap));
+            env.status = Status::NotStarted;
+        }
+        Ok(env)
+    }
+
+    /// Fly `actions` from the start on the fixed course and keep the state before each step, up
+    /// to the step that completes the course (`reference_starts`). Errors when an action is
+    /// invalid or the lap ends otherwise than by completing the course.
+    fn replay_lap(&mut self, actions: &[Vec<f64>], file: &str) -> Result<Vec<LapState>> {
+        let WaypointSource::Fixed(points) = &self.source else {
+            return Err(Error::invalid(
+                "reference_starts",
+                "set",
+                "needs a fixed course (waypoints.points)",
+            ));
+        };
+        let points = points.clone();
+        self.reset_on(&points)?;
+        let mut lap = Vec::with_capacity(actions.len());
+        for (i, a) in actions.iter().enumerate() {
+            if let Some(v) = a.iter().find(|v| !v.is_finite()) {
+                return Err(Error::invalid(
+                    "reference_starts.actions",
+                    format!("\"{file}\""),
+                    format!(
+                        "action row {} (line {}) holds {v} before the lap completes the course",
+                        i + 1,
+                        i + 2
+                    ),
+                ));
+            }
+            lap.push(LapState {
+                body: self.states[self.cur],
+                next: self.course.next_target(),
+                progress: self.progress,
+                steps: self.steps,
+            });
+            let out = self.step_unchecked(a);
+            match out.end {
+                Some(EndReason::Success) => return Ok(lap),
+                Some(r) => {
+                    return Err(Error::invalid(
+                        "reference_starts.actions",
+                        format!("\"{file}\""),
+                        format!(
+                            "the lap ends at step {} of {} by `{}` on this env: it must complete the course",
+                            i + 1,
+                            actions.len(),
+                            r.name()
+                        ),
+                    ))
+                }
+                None => {}
+            }
+        }
+        Err(Error::invalid(
+            "reference_starts.actions",
+            format!("\"{file}\""),
+            format!(
+                "its {} actions reach {} of the {} targets on this env: the lap must complete the course",
+                actions.len(),
+                self.course.reached_count(),
+                self.course.n_targets()
+            ),
+        ))
+    }
+
+    /// The states of the replayed `reference_starts` lap (empty when the option is off).
+    pub fn reference_lap(&self) -> &[LapState] {
+        self.reference.as_ref().map_or(&[], |(_, lap)| lap.as_slice())
     }
 
     /// The vehicle (parameters) of the current episode: with domain randomisation, the
@@ -282,7 +360,31 @@ impl<V: Vehicle> WaypointEnv<V> {
             a.reset(&mut self.vehicle, &mut self.opt, rng);
         }
         self.restart();
+        if let Some((p, lap)) = &self.reference {
+            if rng.random::<f64>() < *p {
+                let s = lap[rng.random_range(0..lap.len())];
+                self.restart_on_lap(&s);
+            }
+        }
         Ok(&self.obs)
+    }
+
+    /// Continue the reset from a state of the `reference_starts` lap: its body state and time,
+    /// its reached targets, progress and step count (the episode's return starts at 0).
+    fn restart_on_lap(&mut self, s: &LapState) {
+        self.states[0] = s.body;
+        self.course.restart_at(s.next);
+        self.progress = s.progress;
+        self.progress_prev = s.progress;
+        self.projection = self.course.project(&s.body.x_w);
+        self.speed = s.body.v_b.norm();
+        self.steps = s.steps;
+        V::observe(
+            &mut self.obs,
+            &self.states[0],
+            &self.course,
+            self.cfg.next_next_after_last,
+        );
     }
 
     /// Reset on an explicit N + 1 point list (N = `points.len() − 1`, which also sets the time

@@ -31,6 +31,7 @@ mod pid_controller;
 mod plan;
 mod plots;
 mod ppo_transcription;
+mod reference_starts;
 mod replay_validation;
 mod results_reproduce;
 mod resume_flight;
