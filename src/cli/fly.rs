@@ -4,6 +4,7 @@
 use flyonic::controller::PidPreset;
 use flyonic::env::config::{EnvConfig, EnvKind, Phase};
 use flyonic::env::{env_rng, make_env, rollout, Controller, HoverController, RandomController};
+use flyonic::trainer::curriculum::without_training_devices;
 use flyonic::trainer::{EnvChoice, PolicyController};
 use flyonic::Error;
 use std::path::{Path, PathBuf};
@@ -141,7 +142,7 @@ fn load_policy(
         ));
     }
     let (controller, loaded) = PolicyController::load(path, args.seed, args.deterministic)?;
-    let trained = EnvChoice::parse(&loaded.config.env)?;
+    let trained = EnvChoice::parse(&without_training_devices(loaded.config.env.clone()))?;
     let cfg = match (given, args.env, trained) {
         (Some(c), _, _) => c,
         (None, Some(kind), EnvChoice::Flight(c)) if c.env == kind => *c,

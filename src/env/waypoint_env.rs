@@ -237,73 +237,72 @@ impl<V: Vehicle> WaypointEnv<V> {
         };
         if let Some(rs) = &cfg.reference_starts {
             let actions = rs.read_actions(V::ACTION_DIM, "reference_starts")?;
-            let lap = env.replay_lap(&actions, &rs.actions)?;
+            let mut lap = Vec::with_capacity(actions.len());
+            env.replay_lap(&actions, &rs.actions, "reference_starts", |e, _| {
+                lap.push(LapState {
+                    body: e.states[e.cur],
+                    next: e.course.next_target(),
+                    progress: e.progress,
+                    steps: e.steps,
+                })
+            })?;
             env.reference = Some((rs.probability, lap));
             env.status = Status::NotStarted;
         }
         Ok(env)
     }
 
-    /// Fly `actions` from the start on the fixed course and keep the state before each step, up
-    /// to the step that completes the course (`reference_starts`). Errors when an action is
-    /// invalid or the lap ends otherwise than by completing the course.
-    fn replay_lap(&mut self, actions: &[Vec<f64>], file: &str) -> Result<Vec<LapState>> {
+    /// Fly `actions` (a lap, as read by [`super::reference_starts::ReferenceStarts::read_actions`]) from the start on
+    /// the fixed course, calling `visit(env, k)` before each step k, up to the step that
+    /// completes the course; the env is left after that step. Errors, named under `field` and
+    /// quoting `file`, when the course is not fixed, an action applied is not finite, or the lap
+    /// ends otherwise than by completing the course (`reference_starts`, `[imitation]`).
+    pub fn replay_lap(
+        &mut self,
+        actions: &[Vec<f64>],
+        file: &str,
+        field: &str,
+        mut visit: impl FnMut(&Self, usize),
+    ) -> Result<()> {
         let WaypointSource::Fixed(points) = &self.source else {
             return Err(Error::invalid(
-                "reference_starts",
+                field,
                 "set",
-                "needs a fixed course (waypoints.points)",
+                "needs a fixed course (waypoints.points): a lap is recorded on one course",
             ));
         };
         let points = points.clone();
         self.reset_on(&points)?;
-        let mut lap = Vec::with_capacity(actions.len());
+        let bad = |why: String| Error::invalid(format!("{field}.actions"), format!("\"{file}\""), why);
         for (i, a) in actions.iter().enumerate() {
-            if let Some(v) = a.iter().find(|v| !v.is_finite()) {
-                return Err(Error::invalid(
-                    "reference_starts.actions",
-                    format!("\"{file}\""),
-                    format!(
-                        "action row {} (line {}) holds {v} before the lap completes the course",
-                        i + 1,
-                        i + 2
-                    ),
-                ));
-            }
-            lap.push(LapState {
-                body: self.states[self.cur],
-                next: self.course.next_target(),
-                progress: self.progress,
-                steps: self.steps,
-            });
-            let out = self.step_unchecked(a);
-            match out.end {
-                Some(EndReason::Success) => return Ok(lap),
+            self.check_action(a).map_err(|_| {
+                bad(format!(
+                    "action row {} (line {}) = {a:?} before the lap completes the course: need {} finite values",
+                    i + 1,
+                    i + 2,
+                    V::ACTION_DIM
+                ))
+            })?;
+            visit(self, i);
+            match self.step_unchecked(a).end {
+                Some(EndReason::Success) => return Ok(()),
                 Some(r) => {
-                    return Err(Error::invalid(
-                        "reference_starts.actions",
-                        format!("\"{file}\""),
-                        format!(
-                            "the lap ends at step {} of {} by `{}` on this env: it must complete the course",
-                            i + 1,
-                            actions.len(),
-                            r.name()
-                        ),
-                    ))
+                    return Err(bad(format!(
+                        "the lap ends at step {} of {} by `{}` on this env: it must complete the course",
+                        i + 1,
+                        actions.len(),
+                        r.name()
+                    )))
                 }
                 None => {}
             }
         }
-        Err(Error::invalid(
-            "reference_starts.actions",
-            format!("\"{file}\""),
-            format!(
-                "its {} actions reach {} of the {} targets on this env: the lap must complete the course",
-                actions.len(),
-                self.course.reached_count(),
-                self.course.n_targets()
-            ),
-        ))
+        Err(bad(format!(
+            "its {} actions reach {} of the {} targets on this env: the lap must complete the course",
+            actions.len(),
+            self.course.reached_count(),
+            self.course.n_targets()
+        )))
     }
 
     /// The states of the replayed `reference_starts` lap (empty when the option is off).

@@ -36,6 +36,7 @@
 //! ```
 
 use super::curriculum::Curriculum;
+use super::imitation::ImitationConfig;
 use crate::policy::{Activation, ActorCriticSpec, LogStdMode};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -113,6 +114,10 @@ pub struct TrainConfig {
     /// config as it is).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub curriculum: Option<Curriculum>,
+    /// A behaviour-cloning term towards a recorded lap added to the PPO loss
+    /// ([`super::imitation`]; default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub imitation: Option<ImitationConfig>,
 }
 
 /// Networks and action distribution (docs/training.md).
@@ -296,6 +301,7 @@ impl Default for TrainConfig {
             train: RunConfig::default(),
             eval: EvalConfig::default(),
             curriculum: None,
+            imitation: None,
         }
     }
 }
@@ -462,6 +468,9 @@ impl TrainConfig {
     pub fn validate(&self) -> Result<()> {
         count("threads", self.threads as u64, 1, 256)?;
         self.env_kind()?;
+        if let Some(im) = &self.imitation {
+            im.validate()?;
+        }
         let p = &self.policy;
         if p.hidden.len() > 16 {
             return Err(Error::invalid(

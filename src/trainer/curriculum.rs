@@ -207,6 +207,13 @@ fn overlay(base: &toml::Table, patch: Option<&toml::Table>) -> toml::Table {
     }
 }
 
+/// An env table for flying a trained policy: the table without `reference_starts`, a training
+/// device (docs/environments.md, Reference starts), so that every flight starts at the real start.
+pub fn without_training_devices(mut table: toml::Table) -> toml::Table {
+    table.remove("reference_starts");
+    table
+}
+
 /// An error of an env table, placed under `field` (`curriculum.phase[1].env`, `eval.env`).
 fn in_field(e: Error, field: &str) -> Error {
     match e {
@@ -264,9 +271,10 @@ impl TrainConfig {
         c
     }
 
-    /// The environment table of the periodic evaluation: `eval.env` over `[env]` (module docs).
+    /// The environment table of the periodic evaluation: `eval.env` over `[env]` (module docs),
+    /// without `reference_starts`: an evaluation flies from the course's real start.
     pub fn eval_env_table(&self) -> toml::Table {
-        overlay(&self.env, self.eval.env.as_ref())
+        without_training_devices(overlay(&self.env, self.eval.env.as_ref()))
     }
 
     /// The evaluation's environment, with errors named under `eval.env`.

@@ -14,11 +14,13 @@
 //! streams of `seed` (see [`crate::env::env_rng`]).
 
 use super::config::{ActionTiming, LrSchedule, TrainConfig};
+use super::env_factory::EnvChoice;
+use super::imitation::Demonstration;
 use super::ppo::{PpoUpdater, UpdateStats};
 use super::rollout::RolloutBuffer;
 use crate::env::VecEnvironment;
 use crate::policy::{Acting, ActionSquash, ActorCritic, Adam, Policy, RunningMeanStd};
-use crate::Result;
+use crate::{Error, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
@@ -79,6 +81,8 @@ pub struct Learner {
     rewards: Vec<f64>,
     dones: Vec<bool>,
     truncated: Vec<bool>,
+    /// The `[imitation]` demonstration, when configured.
+    demo: Option<Demonstration>,
 }
 
 impl Learner {
@@ -91,6 +95,19 @@ impl Learner {
         )?;
         let p = &cfg.ppo;
         let n = p.num_envs;
+        let demo = match &cfg.imitation {
+            None => None,
+            Some(im) => match EnvChoice::parse(&cfg.env)? {
+                EnvChoice::Flight(env) => Some(Demonstration::new(im, &env, &cfg.action_squash(), &net)?),
+                EnvChoice::PointMass(_) => {
+                    return Err(Error::invalid(
+                        "imitation",
+                        "set",
+                        "needs a flight env with a fixed course (env = \"office\", or fixed waypoints)",
+                    ))
+                }
+            },
+        };
         Ok(Learner {
             adam: Adam::new(net.num_params(), p.lr, p.adam_beta1, p.adam_beta2, p.adam_eps),
             obs_norm: cfg.policy.obs_norm.then(|| RunningMeanStd::new(obs_dim)),
@@ -107,6 +124,7 @@ impl Learner {
             rewards: vec![0.0; n],
             dones: vec![false; n],
             truncated: vec![false; n],
+            demo,
             net,
             cfg: cfg.clone(),
         })
@@ -193,12 +211,20 @@ impl Learner {
         self.times.act += t1 - t0;
         if self.buffer.is_full() {
             self.adam.lr = self.lr_now();
+            let imitation = match (&mut self.demo, &self.cfg.imitation) {
+                (Some(d), Some(im)) => {
+                    d.prepare(self.obs_norm.as_ref());
+                    Some((d, im.weight_at(self.updates)))
+                }
+                _ => None,
+            };
             stats = Some(self.updater.update(
                 &mut self.net,
                 &mut self.adam,
                 &mut self.buffer,
                 &self.cfg,
                 &mut self.shuffle_rng,
+                imitation,
             )?);
             self.updates += 1;
             match self.cfg.ppo.action_timing {

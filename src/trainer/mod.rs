@@ -9,6 +9,7 @@ pub mod course_env;
 pub mod curriculum;
 pub mod env_factory;
 pub mod evaluate;
+pub mod imitation;
 pub mod learner;
 pub mod metrics;
 pub mod ppo;

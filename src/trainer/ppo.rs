@@ -13,7 +13,8 @@
 //!    L        = w_a·L_actor + w_c·L_critic − w_e·H
 //!    ```
 //!    one backward pass, global-norm clipping of the whole gradient to `max_grad_norm`, one ADAM
-//!    step on all parameters.
+//!    step on all parameters. With `[imitation]` the gradient of its behaviour-cloning term
+//!    ([`super::imitation`]) is added to the summed minibatch gradient before the clipping.
 //!
 //! Derivatives used by [`loss_and_grad`]: for the unclipped branch (`r·A ≤ clamp(r)·A`, which
 //! includes every `r` inside the clip range) `∂L_actor/∂log π = −A·r/B`, otherwise 0;
@@ -29,6 +30,7 @@
 //! result is bit-identical for any thread count.
 
 use super::config::{EntropyFormula, TrainConfig};
+use super::imitation::Demonstration;
 use super::rollout::RolloutBuffer;
 use crate::policy::gaussian::HALF_LN_2PI;
 use crate::policy::{clip_global_norm, ActorCritic, Adam, MlpWorkspace, Real};
@@ -267,6 +269,8 @@ pub struct UpdateStats {
     pub value_mean: f64,
     /// Mean advantage (before any normalisation).
     pub advantage_mean: f64,
+    /// The `[imitation]` term `w·(1/K) Σ ½‖μ(s_k) − u_k‖²` (0 without it).
+    pub imitation_loss: f64,
 }
 
 struct Shard {
@@ -387,6 +391,7 @@ impl PpoUpdater {
         buffer: &mut RolloutBuffer,
         cfg: &TrainConfig,
         rng: &mut ChaCha8Rng,
+        mut imitation: Option<(&mut Demonstration, f64)>,
     ) -> Result<UpdateStats> {
         assert!(buffer.is_full(), "update needs a full rollout");
         let hp = LossParams::from_config(cfg);
@@ -454,6 +459,9 @@ impl PpoUpdater {
                     g0.iter_mut().zip(&sh.grads).for_each(|(a, &b)| *a += b);
                     sums += sh.sums;
                 }
+                if let Some((demo, w)) = &mut imitation {
+                    st.imitation_loss += demo.loss_and_grad(net, *w, g0);
+                }
                 let gn = clip_global_norm(g0, cfg.ppo.max_grad_norm);
                 if !gn.is_finite() {
                     return Err(Error::Other(format!(
@@ -482,6 +490,7 @@ impl PpoUpdater {
             &mut st.approx_kl,
             &mut st.clip_frac,
             &mut st.grad_norm,
+            &mut st.imitation_loss,
         ] {
             *v /= c;
         }

@@ -354,6 +354,7 @@ fn ppo_update_with_shards_equals_the_unsharded_update() {
                 &mut buf,
                 &cfg,
                 &mut ChaCha8Rng::seed_from_u64(4),
+                None,
             )
             .unwrap();
         results.push((st, net.params));

@@ -172,3 +172,21 @@ fn bad_reference_starts_are_errors_naming_the_key() {
 fn cfg_at(probability: f64, actions: &str) -> EnvConfig {
     EnvConfig::from_toml_str(&office_with(probability, actions), "test").unwrap()
 }
+
+#[test]
+fn evaluations_fly_from_the_real_start() {
+    // A training config whose env uses reference starts: its evaluation env (the periodic
+    // evaluation, `flyonic eval`, Python's evaluate) and the env `flyonic fly` rebuilds drop them.
+    let text = format!(
+        "[env]\n{}",
+        office_with(0.5, LAP)
+            .lines()
+            .map(|l| format!("{l}\n"))
+            .collect::<String>()
+    );
+    let cfg = flyonic::trainer::TrainConfig::from_toml_str(&text, std::path::Path::new("t.toml")).unwrap();
+    assert!(cfg.env.contains_key("reference_starts"));
+    assert!(!cfg.eval_env_table().contains_key("reference_starts"));
+    let flown = flyonic::trainer::curriculum::without_training_devices(cfg.env.clone());
+    assert!(!flown.contains_key("reference_starts") && flown.get("env") == cfg.env.get("env"));
+}
