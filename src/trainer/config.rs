@@ -263,6 +263,11 @@ pub struct RunConfig {
     pub init_from: Option<PathBuf>,
     /// What `init_from` loads.
     pub init_load: InitLoad,
+    /// On a warm start, set the state-independent `logσ` of every action dimension to this value
+    /// instead of the loaded one (default: none, keep it). A continuation with less action noise:
+    /// the lap that is best under a narrower σ can run closer to the balls' edges.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init_log_std: Option<f64>,
     /// Refuse a config whose estimated memory ([`TrainConfig::memory_estimate`]) exceeds this
     /// many GiB (default: 8); raise it to run larger networks or rollouts. Does not change results.
     pub max_memory_gib: f64,
@@ -357,6 +362,7 @@ impl Default for RunConfig {
             keep_checkpoints: true,
             init_from: None,
             init_load: InitLoad::WeightsAndOptimizer,
+            init_log_std: None,
             max_memory_gib: DEFAULT_MAX_MEMORY_GIB,
         }
     }
@@ -470,6 +476,18 @@ impl TrainConfig {
         self.env_kind()?;
         if let Some(im) = &self.imitation {
             im.validate()?;
+        }
+        if let Some(v) = self.train.init_log_std {
+            if !(v.is_finite() && (-20.0..=2.0).contains(&v)) {
+                return Err(Error::invalid("train.init_log_std", v, "must be in [-20, 2]"));
+            }
+            if self.train.init_from.is_none() || self.policy.log_std != LogStdMode::StateIndependent {
+                return Err(Error::invalid(
+                    "train.init_log_std",
+                    v,
+                    "needs a warm start (train.init_from) and policy.log_std = \"state_independent\"",
+                ));
+            }
         }
         let p = &self.policy;
         if p.hidden.len() > 16 {

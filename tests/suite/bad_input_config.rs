@@ -235,6 +235,51 @@ fn a_warm_start_uses_the_new_configs_adam_settings_and_says_so() {
 }
 
 #[test]
+fn init_log_std_sets_the_warm_started_noise_and_is_checked() {
+    let d = tmp("logstd");
+    let mut first = toy();
+    first.policy.log_std = flyonic::policy::LogStdMode::StateIndependent;
+    first.policy.log_std_init = 0.0;
+    run(&first, &d.join("a"), false).0.unwrap();
+    let ck = d.join("a/checkpoint.safetensors");
+    let mut second = first.clone();
+    second.train.init_from = Some(ck.clone());
+    second.train.init_log_std = Some(-3.0);
+    // The loaded logσ is replaced before the first update: with lr 1e-12 (steps of ~1e-12, below
+    // f32 resolution at 3) it stays −3 to the end, and the other weights stay the loaded ones.
+    second.ppo.lr = 1e-12;
+    let (r, msgs) = run(&second, &d.join("b"), false);
+    r.unwrap();
+    assert!(msgs.iter().any(|m| m.contains("train.init_log_std")), "{msgs:?}");
+    let net = |p: &Path| flyonic::trainer::load_policy(p).unwrap().policy.net;
+    let (a, b) = (net(&ck), net(&d.join("b/checkpoint.safetensors")));
+    let off = b.log_std_offset().unwrap();
+    assert!(b.params[off..off + 1].iter().all(|&v| v == -3.0));
+    assert_ne!(a.params[off], -3.0);
+    assert!(a.params[..off]
+        .iter()
+        .zip(&b.params[..off])
+        .all(|(x, y)| (x - y).abs() < 1e-9));
+    // Without a warm start, or with a state-dependent logσ, the key is refused, naming it.
+    let mut cold = first.clone();
+    cold.train.init_log_std = Some(-3.0);
+    assert_mentions(
+        &err_of(cold.validate()),
+        &["train.init_log_std", "train.init_from"],
+    );
+    let mut dep = second.clone();
+    dep.policy.log_std = flyonic::policy::LogStdMode::StateDependent;
+    assert_mentions(
+        &err_of(dep.validate()),
+        &["train.init_log_std", "state_independent"],
+    );
+    let mut far = second;
+    far.train.init_log_std = Some(f64::NAN);
+    assert_mentions(&err_of(far.validate()), &["train.init_log_std", "[-20, 2]"]);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
 fn a_linear_schedule_refuses_a_resume_with_another_total() {
     let d = tmp("linear");
     let mut linear = toy();
