@@ -160,6 +160,20 @@ pub enum NextNextAfterLast {
     Zero,
 }
 
+/// What the observation entries 19–21 (3D) / 10–11 (2D), "next waypoint → the one after", hold
+/// while the current target is the last one (docs/environments.md, Observation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FinalLookahead {
+    /// `w_dummy − w_last`, the course's dummy point (the original): a turn that no flight takes,
+    /// since reaching the last target ends the episode.
+    #[default]
+    Dummy,
+    /// `w_last − w_prev`, the last segment continued straight (improvement): nothing follows the
+    /// last target, so there is no turn to slow down for.
+    Straight,
+}
+
 /// Named waypoint sources (docs/paths.md, docs/environments.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -464,6 +478,10 @@ pub struct EnvConfig {
     pub initial: InitialState,
     /// Observation entries after the last waypoint.
     pub next_next_after_last: NextNextAfterLast,
+    /// Observation entries "the waypoint after the next" while the next is the last one:
+    /// `dummy` (default, the original) or `straight` (improvement).
+    #[serde(default)]
+    pub final_lookahead: FinalLookahead,
     /// Improvement, off by default: project R back onto SO(3) after each step.
     pub orthonormalize: bool,
     /// How the rotation update evaluates `sin n / n` and `(1 − cos n)/n²`: `series` (default) or
@@ -527,6 +545,7 @@ impl EnvConfig {
                 omega_b: [0.0; 3],
             },
             next_next_after_last: NextNextAfterLast::Keep,
+            final_lookahead: FinalLookahead::Dummy,
             orthonormalize: false,
             rotation_coefficients: RotationCoefficients::Series,
             crash_penalty: 0.0,

@@ -2,6 +2,7 @@
 //! the projection/progress of docs/paths.md, with everything that does not depend on the position
 //! precomputed at reset so that a step allocates nothing.
 
+use super::config::FinalLookahead;
 use crate::error::{Error, Result};
 use crate::path::check_waypoints;
 use crate::Vec3;
@@ -22,6 +23,8 @@ pub struct Course {
     next: usize,
     reached: Vec<bool>,
     reached_count: usize,
+    /// What [`Course::lookahead`] gives for the last target (env key `final_lookahead`).
+    final_lookahead: FinalLookahead,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -176,6 +179,24 @@ impl Course {
         }
         self.next = next;
         self.reached_count = next;
+    }
+
+    /// Set what [`Course::lookahead`] gives for the last target (kept by [`Course::load`]).
+    pub fn set_final_lookahead(&mut self, f: FinalLookahead) {
+        self.final_lookahead = f;
+    }
+
+    /// The point the observation shows after target `cp` (`cp < N`): `w_{cp+1}`, except for the
+    /// last target (`cp = N − 1`) with [`FinalLookahead::Straight`], where it is
+    /// `w_cp + (w_cp − w_{cp−1})`, the last segment continued.
+    #[inline]
+    pub fn lookahead(&self, cp: usize) -> Vec3 {
+        let p = &self.points;
+        if self.final_lookahead == FinalLookahead::Straight && cp + 1 == self.n_targets {
+            p[cp] + (p[cp] - p[cp - 1])
+        } else {
+            p[cp + 1]
+        }
     }
 
     /// All N + 1 points.

@@ -53,7 +53,8 @@ pub const NAMES_2D: [&str; OBS_DIM_2D] = [
 /// The 3D observation: `x_W`, `R_W[:,1]` (body x axis), `R_W[:,3]` (body z = thrust axis), `v_B`,
 /// `ω_B`, `w[cp] − x_W`, and `w[cp+1] − w[cp]` — the last three only while cp ≤ N (otherwise kept,
 /// or zeroed with [`NextNextAfterLast::Zero`]). cp is the current target; after the last one it
-/// is the dummy point.
+/// is the dummy point. `w[cp+1]` is [`Course::lookahead`] (for the last target the dummy point, or
+/// with `final_lookahead = "straight"` the last segment continued).
 #[inline]
 pub fn write_3d(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last: NextNextAfterLast) {
     let obs = &mut obs[..OBS_DIM_3D];
@@ -70,7 +71,7 @@ pub fn write_3d(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last
         obs[15 + i] = target[i] - x[i];
     }
     if cp < course.n_targets() {
-        let next = course.points()[cp + 1];
+        let next = course.lookahead(cp);
         for i in 0..3 {
             obs[18 + i] = next[i] - target[i];
         }
@@ -97,11 +98,59 @@ pub fn write_2d(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last
     obs[7] = target.x - x.x;
     obs[8] = target.z - x.z;
     if cp < course.n_targets() {
-        let next = course.points()[cp + 1];
+        let next = course.lookahead(cp);
         obs[9] = next.x - target.x;
         obs[10] = next.z - target.z;
     } else if after_last == NextNextAfterLast::Zero {
         obs[9] = 0.0;
         obs[10] = 0.0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::config::FinalLookahead;
+    use crate::{Mat3, Vec3};
+
+    /// With `final_lookahead = "straight"` only the last target's "waypoint after the next" changes,
+    /// to the last segment continued; the dummy point is shown otherwise (3D and 2D).
+    #[test]
+    fn final_lookahead_changes_only_the_last_targets_entries() {
+        // Start, two targets, then a dummy point at a right angle to the last segment.
+        let pts = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 2.0),
+            Vec3::new(3.0, 0.0, 3.0),
+            Vec3::new(3.0, 0.0, 7.0),
+        ];
+        let s = RigidBodyState {
+            x_w: Vec3::new(0.5, 0.0, 0.25),
+            v_b: Vec3::zeros(),
+            r_w: Mat3::identity(),
+            omega_b: Vec3::zeros(),
+            t: 0.0,
+        };
+        let obs = |f: FinalLookahead, next: usize| {
+            let mut c = Course::default();
+            c.set_final_lookahead(f);
+            c.load(3, &pts, "t").unwrap();
+            c.restart_at(next);
+            let (mut o3, mut o2) = (vec![0.0; OBS_DIM_3D], vec![0.0; OBS_DIM_2D]);
+            write_3d(&mut o3, &s, &c, NextNextAfterLast::Keep);
+            write_2d(&mut o2, &s, &c, NextNextAfterLast::Keep);
+            (o3, o2)
+        };
+        let (d1, s1) = (obs(FinalLookahead::Dummy, 1), obs(FinalLookahead::Straight, 1));
+        assert_eq!(d1, s1, "before the last target nothing changes");
+        assert_eq!(&d1.0[18..21], &[2.0, 0.0, 1.0]);
+        let (d2, s2) = (obs(FinalLookahead::Dummy, 2), obs(FinalLookahead::Straight, 2));
+        // Dummy: w_3 − w_2 = (0, 0, 4); straight: w_2 − w_1 = (2, 0, 1).
+        assert_eq!(&d2.0[18..21], &[0.0, 0.0, 4.0]);
+        assert_eq!(&s2.0[18..21], &[2.0, 0.0, 1.0]);
+        assert_eq!((d2.1[9], d2.1[10]), (0.0, 4.0));
+        assert_eq!((s2.1[9], s2.1[10]), (2.0, 1.0));
+        assert_eq!(&d2.0[..18], &s2.0[..18]);
+        assert_eq!(&d2.1[..9], &s2.1[..9]);
     }
 }

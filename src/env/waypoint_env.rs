@@ -191,6 +191,8 @@ impl<V: Vehicle> WaypointEnv<V> {
         };
         let n = cfg.num_waypoints + 1;
         let actuation = Actuation::new(cfg, &vehicle).map(Box::new);
+        let mut course = Course::default();
+        course.set_final_lookahead(cfg.final_lookahead);
         let mut env = WaypointEnv {
             vehicle,
             cfg: cfg.clone(),
@@ -217,7 +219,7 @@ impl<V: Vehicle> WaypointEnv<V> {
             start_at_first_waypoint,
             states: [initial; 2],
             cur: 0,
-            course: Course::default(),
+            course,
             scratch: Vec::with_capacity(n),
             progress: 0.0,
             progress_prev: 0.0,

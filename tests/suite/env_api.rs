@@ -441,6 +441,10 @@ fn flat_waypoint_bonus_changes_only_the_reaching_step() {
             assert_eq!(ra, rb, "step {}", k + 1);
         }
     }
+    let f = EnvConfig::from_toml_str("env = \"office\"\nfinal_lookahead = \"ahead\"", "test")
+        .unwrap_err()
+        .to_string();
+    assert!(f.contains("final_lookahead") && f.contains("straight"), "{f}");
     let e = EnvConfig::from_toml_str("env = \"office\"\nwaypoint_bonus = \"centre\"", "test")
         .unwrap_err()
         .to_string();
@@ -483,4 +487,25 @@ fn time_penalty_is_paid_in_every_step() {
         let e = err(Quadrotor3d::new(&cfg));
         assert!(e.contains("time_penalty") && e.contains(">= 0"), "{e}");
     }
+}
+
+#[test]
+fn final_lookahead_straight_reaches_the_env_observation() {
+    // N = 2: the first target is the last one, so the reset observation already shows it.
+    let course = [
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(1.0, 2.0, 2.0),
+        Vec3::new(1.0, 9.0, 2.0),
+    ];
+    let obs = |extra: &str| {
+        let cfg =
+            EnvConfig::from_toml_str(&format!("env = \"quadrotor3d\"\nnum_waypoints = 2\n{extra}"), "t")
+                .unwrap();
+        let mut env = Quadrotor3d::new(&cfg).unwrap();
+        env.reset_with_waypoints(&course).unwrap().to_vec()
+    };
+    let (dummy, straight) = (obs(""), obs("final_lookahead = \"straight\""));
+    assert_eq!(&dummy[18..21], &[0.0, 7.0, 0.0]);
+    assert_eq!(&straight[18..21], &[1.0, 2.0, 2.0]);
+    assert_eq!(&dummy[..18], &straight[..18]);
 }

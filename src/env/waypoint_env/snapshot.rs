@@ -174,7 +174,10 @@ impl<V: Vehicle> WaypointEnv<V> {
         }
         let mut course = self.course.clone();
         match (&s.course, s.status) {
-            (None, Status::NotStarted) => course = Course::default(),
+            (None, Status::NotStarted) => {
+                course = Course::default();
+                course.set_final_lookahead(self.cfg.final_lookahead);
+            }
             (Some(c), Status::Running | Status::Ended(_)) => {
                 let f = format!("{field}.course");
                 if V::PLANAR {
