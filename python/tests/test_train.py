@@ -84,7 +84,10 @@ def test_an_exception_in_the_callback_stops_cleanly_and_resume_repeats_the_run(t
 
 CHILD = textwrap.dedent(
     """
-    import sys, flyonic
+    import signal, sys, flyonic
+    # Python ignores SIGINT when it starts with SIGINT ignored, as a background job of a
+    # non-interactive shell does; the child asks for the usual KeyboardInterrupt explicitly.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     def cb(row):
         print(row["kind"], row["step"], flush=True)
     try:
@@ -99,7 +102,9 @@ CHILD = textwrap.dedent(
 
 @pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a subprocess is POSIX")
 def test_ctrl_c_stops_with_a_checkpoint_and_resume_continues(tmp_path):
-    out, steps = tmp_path / "run", 400_000  # far more than the test waits for
+    # Far more than the test waits for, so that the child cannot finish before the signal even when
+    # this process is descheduled for a while on a loaded machine.
+    out, steps = tmp_path / "run", 40_000_000
     child = subprocess.Popen(
         [sys.executable, "-c", CHILD, str(TOY), str(out), str(steps)],
         stdout=subprocess.PIPE,
