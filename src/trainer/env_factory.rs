@@ -19,7 +19,8 @@ pub enum EnvChoice {
     PointMass(PointMassConfig),
 }
 
-fn prefix_env(e: Error) -> Error {
+/// An env error placed under `env.` (the `[env]` table of a training config).
+pub(crate) fn prefix_env(e: Error) -> Error {
     match e {
         Error::Invalid {
             field,

@@ -17,6 +17,7 @@
 //! training env (its nominal model: without `reference_starts`, `[randomize]`, `[noise]`,
 //! `[motor]`, `[delay]`) when the learner is built, as `reference_starts` replays them.
 
+use super::env_factory::prefix_env;
 use crate::env::config::EnvConfig;
 use crate::env::reference_starts::ReferenceStarts;
 use crate::env::{EnvKind, PlanarTailsitter, Quadrotor, Vehicle, WaypointEnv};
@@ -95,18 +96,7 @@ fn record<V: Vehicle>(
     nominal.noise = None;
     nominal.motor = None;
     nominal.delay = None;
-    let mut env = WaypointEnv::<V>::new(&nominal).map_err(|e| match e {
-        Error::Invalid {
-            field,
-            value,
-            allowed,
-        } => Error::Invalid {
-            field: format!("env.{field}"),
-            value,
-            allowed,
-        },
-        other => other,
-    })?;
+    let mut env = WaypointEnv::<V>::new(&nominal).map_err(prefix_env)?;
     let (mut obs, mut used) = (Vec::new(), Vec::new());
     env.replay_lap(actions, file, "imitation", |e, k| {
         obs.extend_from_slice(e.obs());
@@ -294,45 +284,37 @@ mod tests {
         let mut g = vec![0.0f32; net.num_params()];
         let l0 = d.loss_and_grad(&net, w, &mut g);
         assert!(l0 > 0.0);
-        let mu = net.actor().layers().last().unwrap().clone();
-        let mut checked = 0;
-        for i in (mu.weight..mu.weight + mu.out_dim * mu.in_dim)
+        let (mu, first) = {
+            let l = net.actor().layers();
+            (l.last().unwrap().clone(), l[0].clone())
+        };
+        // Central differences of the loss in parameter i, against the analytic gradient.
+        let mut check = |i: usize, tol: f64| {
+            let h = 1e-2f32;
+            let p0 = net.params[i];
+            let mut scratch = vec![0.0; g.len()];
+            net.params[i] = p0 + h;
+            let lp = d.loss_and_grad(&net, w, &mut scratch);
+            net.params[i] = p0 - h;
+            let lm = d.loss_and_grad(&net, w, &mut scratch);
+            net.params[i] = p0;
+            let fd = (lp - lm) / (2.0 * h as f64);
+            assert!(
+                (fd - g[i] as f64).abs() <= tol * (1.0 + fd.abs()),
+                "param {i}: {fd} vs {}",
+                g[i]
+            );
+        };
+        let head: Vec<usize> = (mu.weight..mu.weight + mu.out_dim * mu.in_dim)
             .step_by(7)
             .chain(mu.bias..mu.bias + 4)
-        {
-            let h = 1e-2f32;
-            let p0 = net.params[i];
-            net.params[i] = p0 + h;
-            let lp = d.loss_and_grad(&net, w, &mut vec![0.0; g.len()]);
-            net.params[i] = p0 - h;
-            let lm = d.loss_and_grad(&net, w, &mut vec![0.0; g.len()]);
-            net.params[i] = p0;
-            let fd = (lp - lm) / (2.0 * h as f64);
-            assert!(
-                (fd - g[i] as f64).abs() <= 2e-3 * (1.0 + fd.abs()),
-                "param {i}: {fd} vs {}",
-                g[i]
-            );
-            checked += 1;
-        }
-        assert!(checked > 10);
+            .collect();
+        assert!(head.len() > 10);
+        head.into_iter().for_each(|i| check(i, 2e-3));
         // Hidden-layer weights, through tanh: looser (f32 rounding of the forward pass).
-        let first = &net.actor().layers()[0];
-        for i in (first.weight..first.weight + first.out_dim * first.in_dim).step_by(37) {
-            let h = 1e-2f32;
-            let p0 = net.params[i];
-            net.params[i] = p0 + h;
-            let lp = d.loss_and_grad(&net, w, &mut vec![0.0; g.len()]);
-            net.params[i] = p0 - h;
-            let lm = d.loss_and_grad(&net, w, &mut vec![0.0; g.len()]);
-            net.params[i] = p0;
-            let fd = (lp - lm) / (2.0 * h as f64);
-            assert!(
-                (fd - g[i] as f64).abs() <= 1e-2 * (1.0 + fd.abs()),
-                "param {i}: {fd} vs {}",
-                g[i]
-            );
-        }
+        (first.weight..first.weight + first.out_dim * first.in_dim)
+            .step_by(37)
+            .for_each(|i| check(i, 1e-2));
         // The critic gets no gradient.
         let c = net.critic().layers()[0].clone();
         assert!(g[c.weight..c.weight + c.out_dim * c.in_dim]
