@@ -193,6 +193,9 @@ fn report<'py>(
     eps: &[flyonic::env::EpisodeSummary],
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = metrics_dict(py, &EvalMetrics::from_episodes(eps))?;
+    if let Some(ends) = flyonic::trainer::evaluate::end_reason_counts(eps) {
+        d.set_item("end_reasons", ends)?;
+    }
     let gap = py.detach(|| {
         no_panic(|| flyonic::trainer::evaluate::optimality_gap(choice, None, n, seed, eps).map_err(to_py))
     })?;

@@ -14,7 +14,7 @@ from _support import flyonic_bin
 ROOT = Path(__file__).resolve().parents[2]
 KEYS = ["episodes", "success_rate", "avg_velocity", "avg_completion_time", "best_completion_time", "mean_return"]
 # Flight envs (quadrotor3d, office) add the optimality gap, as `flyonic eval --json` does.
-FLIGHT_KEYS = KEYS + ["optimality_gap"]
+FLIGHT_KEYS = KEYS + ["end_reasons", "optimality_gap"]
 
 
 def cli_eval(shipped, *args):
@@ -35,6 +35,8 @@ def test_same_numbers_as_the_cli(policy, shipped, deterministic):
     assert list(got) == FLIGHT_KEYS
     assert got == want
     assert got["episodes"] == 24 and got["success_rate"] > 0.5
+    ends = got["end_reasons"]
+    assert sum(ends.values()) == 24 and ends.get("success", 0) == round(24 * got["success_rate"])
 
 
 def test_defaults_are_the_training_configs_protocol(policy, shipped):
@@ -84,7 +86,8 @@ def test_a_hand_controller_on_the_point_mass():
 
     a = flyonic.evaluate(hand, env="point_mass", episodes=50, seed=3)
     assert a == flyonic.evaluate(hand, env={"env": "point_mass"}, episodes=50, seed=3)
-    assert list(a) == KEYS and a["episodes"] == 50 and a["success_rate"] == 1.0
+    assert list(a) == KEYS + ["end_reasons"] and a["episodes"] == 50 and a["success_rate"] == 1.0
+    assert a["end_reasons"] == {"success": 50}
     assert 1.1 < a["mean_return"] <= 2.0
     assert 0.2 <= a["best_completion_time"] <= a["avg_completion_time"] <= 1.0
     assert 1.0 <= a["avg_velocity"] < 2.0

@@ -220,6 +220,9 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         if let Some(per) = super::dynamics::per_episode_json(&eps) {
             o["per_episode"] = per;
         }
+        if let Some(ends) = flyonic::trainer::evaluate::end_reason_counts(&eps) {
+            o["end_reasons"] = serde_json::json!(ends);
+        }
         println!("{o}");
     } else {
         println!(
@@ -244,6 +247,10 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         println!("avg completion time   {} s", c(m.avg_completion_time));
         println!("best completion time  {} s", c(m.best_completion_time));
         println!("mean return           {}", c(m.mean_return));
+        if let Some(ends) = flyonic::trainer::evaluate::end_reason_counts(&eps) {
+            let list: Vec<String> = ends.iter().map(|(k, n)| format!("{k} {n}")).collect();
+            println!("episode ends          {}", list.join(", "));
+        }
         if let Some(g) = &gap {
             println!("{}", gap_line(g));
         }

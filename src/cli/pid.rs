@@ -98,6 +98,9 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
             "best_completion_time": value(m.best_completion_time),
             "mean_return": value(m.mean_return),
         });
+        if let Some(ends) = flyonic::trainer::evaluate::end_reason_counts(&eps) {
+            o["end_reasons"] = serde_json::json!(ends);
+        }
         if let Some(g) = &gap {
             o["optimality_gap"] = super::eval::gap_json(g);
         }

@@ -62,6 +62,17 @@ impl EvalMetrics {
     }
 }
 
+/// How many of `eps` ended for each reason (`success`, `crashed`, `off_path`, `time_limit`, …;
+/// `end_reasons` of `flyonic eval --json` and of Python's `evaluate`), or `None` if an episode has
+/// no reason (a summary built outside the envs).
+pub fn end_reason_counts(eps: &[EpisodeSummary]) -> Option<std::collections::BTreeMap<&'static str, usize>> {
+    let mut counts = std::collections::BTreeMap::new();
+    for e in eps {
+        *counts.entry(e.end_reason?.name()).or_insert(0) += 1;
+    }
+    Some(counts)
+}
+
 /// The `[env]` table for evaluating a policy trained with the table `trained` on the env kind
 /// `kind`: `trained` itself for its own kind, otherwise `{ env = kind }` with the trained `phase`
 /// kept (except for the point mass, which has none).

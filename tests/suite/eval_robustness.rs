@@ -48,6 +48,12 @@ fn the_nominal_value_of_a_sweep_is_the_plain_evaluation_and_the_files_are_writte
         plain.get("per_episode").is_none(),
         "no randomisation: output unchanged"
     );
+    // The end-reason counts add up to the episodes, and successes to the success rate.
+    let ends = plain["end_reasons"].as_object().unwrap();
+    let total: u64 = ends.values().map(|v| v.as_u64().unwrap()).sum();
+    assert_eq!(total, plain["episodes"].as_u64().unwrap());
+    let successes = ends.get("success").and_then(|v| v.as_u64()).unwrap_or(0) as f64;
+    assert_eq!(successes / total as f64, plain["success_rate"].as_f64().unwrap());
     let nominal = &rows[2];
     assert_eq!(nominal[..2], ["mass", "1"]);
     assert_eq!(

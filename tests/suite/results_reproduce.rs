@@ -86,9 +86,11 @@ fn quotient_coefficients_repeat_a_recorded_evaluation_byte_for_byte() {
         &["--env", env.to_str().unwrap()],
     );
     let want = std::fs::read_to_string(d.join("eval_final_deterministic.json")).unwrap();
-    // The recorded file predates the optimality gap; every other key must print the same bytes.
+    // The recorded file predates the optimality gap and the end-reason counts; every other key
+    // must print the same bytes.
     let mut got: serde_json::Value = serde_json::from_str(&got).unwrap();
     got.as_object_mut().unwrap().remove("optimality_gap");
+    got.as_object_mut().unwrap().remove("end_reasons");
     assert_eq!(got.to_string(), want.trim());
     let _ = std::fs::remove_file(env);
 }
