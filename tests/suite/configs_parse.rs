@@ -37,5 +37,8 @@ fn every_ablation_config_parses_and_validates() {
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         n += 1;
     }
-    assert_eq!(n, 7, "the seven ablations of results/min_time_ablations/README.md");
+    assert_eq!(
+        n, 7,
+        "the seven ablations of results/min_time_ablations/README.md"
+    );
 }
