@@ -43,7 +43,7 @@ pub struct LapState {
 }
 
 impl ReferenceStarts {
-    /// Check `probability` (the file is read when the env is built).
+    /// Check `probability` and that `actions` names a file (read when the env is built).
     pub fn validate(&self, field: &str) -> Result<()> {
         if !(self.probability > 0.0 && self.probability <= 1.0) {
             return Err(Error::invalid(
@@ -52,23 +52,34 @@ impl ReferenceStarts {
                 "must be in (0, 1]",
             ));
         }
-        if self.actions.trim().is_empty() {
-            return Err(Error::invalid(
-                format!("{field}.actions"),
-                "\"\"",
-                "must name a CSV file of the lap's actions",
-            ));
-        }
-        Ok(())
+        check_lap_file(field, &self.actions)
     }
 
     /// Read the lap's actions, `action_dim` per row.
     pub fn read_actions(&self, action_dim: usize, field: &str) -> Result<Vec<Vec<f64>>> {
-        let path = Path::new(&self.actions);
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        parse_actions(&text, action_dim)
-            .map_err(|why| Error::invalid(format!("{field}.actions"), format!("\"{}\"", self.actions), why))
+        read_lap_actions(&self.actions, action_dim, field)
     }
+}
+
+/// `{field}.actions = file` must name a lap CSV (it is read later, by [`read_lap_actions`]).
+pub fn check_lap_file(field: &str, file: &str) -> Result<()> {
+    if file.trim().is_empty() {
+        return Err(Error::invalid(
+            format!("{field}.actions"),
+            "\"\"",
+            "must name a CSV file of the lap's actions",
+        ));
+    }
+    Ok(())
+}
+
+/// Read the actions of the lap CSV `file` ([`parse_actions`]), `action_dim` per row; errors are
+/// named `{field}.actions`.
+pub fn read_lap_actions(file: &str, action_dim: usize, field: &str) -> Result<Vec<Vec<f64>>> {
+    let path = Path::new(file);
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_actions(&text, action_dim)
+        .map_err(|why| Error::invalid(format!("{field}.actions"), format!("\"{file}\""), why))
 }
 
 /// The action columns of a lap CSV (see [`ReferenceStarts::actions`]): numbers, `nan` allowed

@@ -19,7 +19,7 @@
 
 use super::env_factory::prefix_env;
 use crate::env::config::EnvConfig;
-use crate::env::reference_starts::ReferenceStarts;
+use crate::env::reference_starts::{check_lap_file, read_lap_actions};
 use crate::env::{EnvKind, PlanarTailsitter, Quadrotor, Vehicle, WaypointEnv};
 use crate::policy::{ActionSquash, ActorCritic, MlpWorkspace, RunningMeanStd};
 use crate::{Error, Result};
@@ -55,11 +55,7 @@ impl ImitationConfig {
         if !(self.decay > 0.0 && self.decay <= 1.0) {
             return Err(Error::invalid("imitation.decay", self.decay, "must be in (0, 1]"));
         }
-        ReferenceStarts {
-            actions: self.actions.clone(),
-            probability: 1.0,
-        }
-        .validate("imitation")
+        check_lap_file("imitation", &self.actions)
     }
 
     /// The weight of update `u` (0-based): `weight · decay^u`.
@@ -74,7 +70,6 @@ impl ImitationConfig {
 pub struct Demonstration {
     cfg: ImitationConfig,
     rows: usize,
-    obs_dim: usize,
     action_dim: usize,
     /// Raw observations, `rows × obs_dim`.
     obs: Vec<f64>,
@@ -85,11 +80,9 @@ pub struct Demonstration {
     ws: MlpWorkspace<f32>,
 }
 
-fn record<V: Vehicle>(
-    env_cfg: &EnvConfig,
-    file: &str,
-    actions: &[Vec<f64>],
-) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+/// The observations before each step of the lap, flown on the nominal model of `env_cfg` (one
+/// per action up to the step that completes the course).
+fn record<V: Vehicle>(env_cfg: &EnvConfig, file: &str, actions: &[Vec<f64>]) -> Result<Vec<f64>> {
     let mut nominal = env_cfg.clone();
     nominal.reference_starts = None;
     nominal.randomize = None;
@@ -97,12 +90,9 @@ fn record<V: Vehicle>(
     nominal.motor = None;
     nominal.delay = None;
     let mut env = WaypointEnv::<V>::new(&nominal).map_err(prefix_env)?;
-    let (mut obs, mut used) = (Vec::new(), Vec::new());
-    env.replay_lap(actions, file, "imitation", |e, k| {
-        obs.extend_from_slice(e.obs());
-        used.push(actions[k].clone());
-    })?;
-    Ok((obs, used))
+    let mut obs = Vec::new();
+    env.replay_lap(actions, file, "imitation", |e, _| obs.extend_from_slice(e.obs()))?;
+    Ok(obs)
 }
 
 impl Demonstration {
@@ -115,26 +105,23 @@ impl Demonstration {
         net: &ActorCritic<f32>,
     ) -> Result<Self> {
         cfg.validate()?;
-        let rs = ReferenceStarts {
-            actions: cfg.actions.clone(),
-            probability: 1.0,
-        };
         let (obs_dim, action_dim) = (net.obs_dim(), net.action_dim());
-        let actions = rs.read_actions(action_dim, "imitation")?;
-        let (obs, used) = match env_cfg.env {
+        let actions = read_lap_actions(&cfg.actions, action_dim, "imitation")?;
+        let obs = match env_cfg.env {
             EnvKind::Quadrotor3d | EnvKind::Office => record::<Quadrotor>(env_cfg, &cfg.actions, &actions)?,
             EnvKind::Vtol2d => record::<PlanarTailsitter>(env_cfg, &cfg.actions, &actions)?,
         };
-        let rows = used.len();
-        if obs.len() != rows * obs_dim {
+        if obs.len() % obs_dim != 0 {
             return Err(Error::invalid(
                 "imitation",
-                format!("observations of length {}", obs.len() / rows.max(1)),
-                format!("the policy takes {obs_dim}"),
+                format!("observations of {} values", obs.len()),
+                format!("the policy takes {obs_dim} per step"),
             ));
         }
+        // The replay visits the actions in order, so the used ones are the first `rows`.
+        let rows = obs.len() / obs_dim;
         let mut targets = Vec::with_capacity(rows * action_dim);
-        for a in &used {
+        for a in &actions[..rows] {
             for (d, &v) in a.iter().enumerate() {
                 targets.push(pre_squash(squash, d, v) as f32);
             }
@@ -142,7 +129,6 @@ impl Demonstration {
         Ok(Demonstration {
             cfg: cfg.clone(),
             rows,
-            obs_dim,
             action_dim,
             obs,
             targets,
@@ -194,7 +180,6 @@ impl Demonstration {
         }
         net.actor()
             .backward(&net.params, &self.inputs, k, &mut self.ws, grads);
-        debug_assert_eq!(self.obs.len(), k * self.obs_dim);
         w * loss / k as f64
     }
 }

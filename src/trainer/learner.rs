@@ -211,13 +211,11 @@ impl Learner {
         self.times.act += t1 - t0;
         if self.buffer.is_full() {
             self.adam.lr = self.lr_now();
-            let imitation = match (&mut self.demo, &self.cfg.imitation) {
-                (Some(d), Some(im)) => {
-                    d.prepare(self.obs_norm.as_ref());
-                    Some((d, im.weight_at(self.updates)))
-                }
-                _ => None,
-            };
+            let imitation = self.demo.as_mut().map(|d| {
+                d.prepare(self.obs_norm.as_ref());
+                let w = d.config().weight_at(self.updates);
+                (d, w)
+            });
             stats = Some(self.updater.update(
                 &mut self.net,
                 &mut self.adam,
