@@ -139,7 +139,7 @@ fn evaluate<'py>(
                 "the PID controller flies quadrotor3d or office",
             ));
         };
-        let controller = preset.controller(flight.dt).map_err(to_py)?;
+        let controller = preset.controller_for(flight).map_err(to_py)?;
         let eps = py.detach(|| no_panic(|| fly_episodes(&controller, venv.as_mut(), k).map_err(to_py)))?;
         return report(py, &choice, n, seed, &eps);
     }
@@ -147,14 +147,8 @@ fn evaluate<'py>(
     let eps = match policy.as_mut() {
         Some(p) => {
             let p = &mut **p;
-            check_policy_fits(
-                &p.loaded,
-                &p.path,
-                choice.kind_name(),
-                venv.obs_dim(),
-                venv.action_dim(),
-            )
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+            check_policy_fits(&p.loaded, &p.path, &choice, venv.obs_dim(), venv.action_dim())
+                .map_err(|e| PyValueError::new_err(e.to_string()))?;
             let pol = &mut p.loaded.policy;
             py.detach(|| {
                 no_panic(|| run_episodes(pol, venv.as_mut(), k, deterministic, &mut rng).map_err(to_py))

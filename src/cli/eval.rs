@@ -188,13 +188,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
             (choice.make_vec_env(n, seed, cfg.threads)?, k)
         }
     };
-    check_policy_fits(
-        &loaded,
-        policy,
-        choice.kind_name(),
-        env.obs_dim(),
-        env.action_dim(),
-    )?;
+    check_policy_fits(&loaded, policy, &choice, env.obs_dim(), env.action_dim())?;
     let mut rng = stream(seed, STREAM_EVAL);
     let eps = run_episodes(
         &mut loaded.policy,

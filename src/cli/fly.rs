@@ -83,7 +83,7 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
         Some(p) => Box::new(p),
         None if args.controller == "hover" => Box::new(HoverController::for_config(&cfg)?),
         None if args.controller.starts_with("pid") => {
-            Box::new(PidPreset::parse("--controller", &args.controller)?.controller(cfg.dt)?)
+            Box::new(PidPreset::parse("--controller", &args.controller)?.controller_for(&cfg)?)
         }
         None => Box::new(RandomController::with_rng(
             spec.action_space.clone(),
@@ -126,9 +126,9 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
 }
 
 /// A trained policy as controller, and the env config to fly: `--config` if given, else the faithful
-/// default of `--env` with the policy's reward phase (its own config when it names the env it was
-/// trained on), else the config the policy was trained with. The env must have the policy's
-/// observation and action sizes.
+/// default of `--env` with the policy's reward phase and observation layout (its own config when it
+/// names the env it was trained on), else the config the policy was trained with. The env must have
+/// the policy's observation and action sizes and `lookahead_targets`.
 fn load_policy(
     path: &Path,
     args: &FlyArgs,
@@ -147,7 +147,10 @@ fn load_policy(
         (Some(c), _, _) => c,
         (None, Some(kind), EnvChoice::Flight(c)) if c.env == kind => *c,
         (None, Some(kind), EnvChoice::Flight(c)) => EnvConfig {
+            // As `flyonic eval --env KIND` (trainer::evaluate::KEPT_FOR_KIND).
             phase: c.phase,
+            final_lookahead: c.final_lookahead,
+            lookahead_targets: c.lookahead_targets,
             ..EnvConfig::default_for(kind)
         },
         (None, Some(kind), _) => EnvConfig::default_for(kind),
@@ -164,18 +167,12 @@ fn load_policy(
         }
     };
     let spec = make_env(&cfg)?.spec();
-    let (obs, act) = (loaded.policy.obs_dim(), loaded.policy.action_dim());
-    if (obs, act) != (spec.obs_dim(), spec.action_dim()) {
-        return Err(Error::invalid(
-            "--controller",
-            path.display(),
-            format!(
-                "the policy maps {obs} observations to {act} actions, but {} has {} and {}",
-                cfg.env.name(),
-                spec.obs_dim(),
-                spec.action_dim()
-            ),
-        ));
-    }
+    flyonic::trainer::evaluate::check_policy_fits(
+        &loaded,
+        path,
+        &EnvChoice::Flight(Box::new(cfg.clone())),
+        spec.obs_dim(),
+        spec.action_dim(),
+    )?;
     Ok((controller, cfg))
 }

@@ -75,7 +75,7 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
     if episodes == 0 {
         return Err(Error::invalid("--episodes", episodes, "must be ≥ 1"));
     }
-    let controller = preset.controller(cfg.dt)?;
+    let controller = preset.controller_for(&cfg)?;
     let eps = fly_episodes(&controller, env.as_mut(), episodes)?;
     let m = EvalMetrics::from_episodes(&eps);
     let gap = flyonic::trainer::evaluate::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;

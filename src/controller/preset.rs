@@ -64,4 +64,17 @@ impl PidPreset {
     pub fn controller(self, dt: f64) -> Result<PidController> {
         PidController::new(self.params(), dt, self.lookahead())
     }
+
+    /// A controller for env `cfg` (its `dt`). The PID reads the world position from observation
+    /// entries 0–2, so an env with `lookahead_targets = 3`, which shows a segment there, is refused.
+    pub fn controller_for(self, cfg: &crate::env::config::EnvConfig) -> Result<PidController> {
+        if cfg.lookahead_targets != 2 {
+            return Err(Error::invalid(
+                "lookahead_targets",
+                cfg.lookahead_targets,
+                "the PID controller reads the world position from observation entries 0-2: it needs 2",
+            ));
+        }
+        self.controller(cfg.dt)
+    }
 }

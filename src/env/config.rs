@@ -174,6 +174,10 @@ pub enum FinalLookahead {
     Straight,
 }
 
+fn default_lookahead_targets() -> usize {
+    2
+}
+
 /// Named waypoint sources (docs/paths.md, docs/environments.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -482,6 +486,12 @@ pub struct EnvConfig {
     /// `dummy` (default, the original) or `straight` (improvement).
     #[serde(default)]
     pub final_lookahead: FinalLookahead,
+    /// How many targets ahead the observation shows: 2 (default, the original: the next target
+    /// and the one after) or 3 (improvement, quadrotor envs only): entries 0 and 1 then hold the
+    /// horizontal part of the third target's segment instead of the world x and y
+    /// (docs/environments.md, Observation).
+    #[serde(default = "default_lookahead_targets")]
+    pub lookahead_targets: usize,
     /// Improvement, off by default: project R back onto SO(3) after each step.
     pub orthonormalize: bool,
     /// How the rotation update evaluates `sin n / n` and `(1 − cos n)/n²`: `series` (default) or
@@ -546,6 +556,7 @@ impl EnvConfig {
             },
             next_next_after_last: NextNextAfterLast::Keep,
             final_lookahead: FinalLookahead::Dummy,
+            lookahead_targets: 2,
             orthonormalize: false,
             rotation_coefficients: RotationCoefficients::Series,
             crash_penalty: 0.0,
@@ -701,6 +712,20 @@ impl EnvConfig {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::invalid(field, v, "must be finite and >= 0"));
             }
+        }
+        if !(2..=3).contains(&self.lookahead_targets) {
+            return Err(Error::invalid(
+                "lookahead_targets",
+                self.lookahead_targets,
+                "must be 2 (the original) or 3",
+            ));
+        }
+        if self.lookahead_targets == 3 && self.env == EnvKind::Vtol2d {
+            return Err(Error::invalid(
+                "lookahead_targets",
+                self.lookahead_targets,
+                "3 is for the quadrotor envs (quadrotor3d, office); vtol2d shows 2 targets",
+            ));
         }
         if !(2..=100_000).contains(&self.num_waypoints) {
             return Err(Error::invalid(

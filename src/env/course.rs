@@ -25,6 +25,8 @@ pub struct Course {
     reached_count: usize,
     /// What [`Course::lookahead`] gives for the last target (env key `final_lookahead`).
     final_lookahead: FinalLookahead,
+    /// How many targets ahead the observation shows (env key `lookahead_targets`, 2 or 3).
+    lookahead_targets: usize,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -181,9 +183,16 @@ impl Course {
         self.reached_count = next;
     }
 
-    /// Set what [`Course::lookahead`] gives for the last target (kept by [`Course::load`]).
-    pub fn set_final_lookahead(&mut self, f: FinalLookahead) {
+    /// Set what the observation shows ahead of the current target (kept by [`Course::load`]):
+    /// what [`Course::lookahead`] gives for the last target, and how many targets are shown.
+    pub fn set_lookahead(&mut self, f: FinalLookahead, targets: usize) {
         self.final_lookahead = f;
+        self.lookahead_targets = targets;
+    }
+
+    /// How many targets ahead the observation shows (2 or 3; 0 on a default course means 2).
+    pub fn lookahead_targets(&self) -> usize {
+        self.lookahead_targets
     }
 
     /// The point the observation shows after target `cp` (`cp < N`): `w_{cp+1}`, except for the
@@ -196,6 +205,19 @@ impl Course {
             p[cp] + (p[cp] - p[cp - 1])
         } else {
             p[cp + 1]
+        }
+    }
+
+    /// The point the observation shows after [`Course::lookahead`] (`cp < N`, env key
+    /// `lookahead_targets = 3`): `lookahead(cp + 1)` while that exists (`cp + 2 ≤ N`), else for the
+    /// last target `a + (a − w_cp)` with `a = lookahead(cp)`, the shown segment repeated.
+    #[inline]
+    pub fn lookahead_after(&self, cp: usize) -> Vec3 {
+        if cp + 2 <= self.n_targets {
+            self.lookahead(cp + 1)
+        } else {
+            let a = self.lookahead(cp);
+            a + (a - self.points[cp])
         }
     }
 

@@ -35,6 +35,15 @@ pub const NAMES_3D: [&str; OBS_DIM_3D] = [
     "next.z - target.z",
 ];
 
+/// Names of the 3D observation entries with `lookahead_targets = 3`: entries 0 and 1 show the
+/// horizontal part of the third target's segment instead of the world x and y.
+pub const NAMES_3D_LOOKAHEAD3: [&str; OBS_DIM_3D] = {
+    let mut n = NAMES_3D;
+    n[0] = "after_next.x - next.x";
+    n[1] = "after_next.y - next.y";
+    n
+};
+
 /// Names of the 2D observation entries.
 pub const NAMES_2D: [&str; OBS_DIM_2D] = [
     "x_W.x",
@@ -55,6 +64,11 @@ pub const NAMES_2D: [&str; OBS_DIM_2D] = [
 /// or zeroed with [`NextNextAfterLast::Zero`]). cp is the current target; after the last one it
 /// is the dummy point. `w[cp+1]` is [`Course::lookahead`] (for the last target the dummy point, or
 /// with `final_lookahead = "straight"` the last segment continued).
+///
+/// With `lookahead_targets = 3` (improvement) entries 0 and 1 hold the x and y of
+/// `w[cp+2] − w[cp+1]` ([`Course::lookahead_after`] minus [`Course::lookahead`]) instead of the
+/// world x and y, under the same "only while cp ≤ N" rule; the world height `x_W.z` stays, since
+/// the ground is the one thing in the env that is not invariant under a shift of the course.
 #[inline]
 pub fn write_3d(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last: NextNextAfterLast) {
     let obs = &mut obs[..OBS_DIM_3D];
@@ -62,8 +76,13 @@ pub fn write_3d(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last
     let r = &s.r_w;
     let cp = course.next_target();
     let target = course.points()[cp];
+    let third = course.lookahead_targets() == 3;
+    if !third {
+        obs[0] = x.x;
+        obs[1] = x.y;
+    }
+    obs[2] = x.z;
     for i in 0..3 {
-        obs[i] = x[i];
         obs[3 + i] = r[(i, 0)];
         obs[6 + i] = r[(i, 2)];
         obs[9 + i] = s.v_b[i];
@@ -75,8 +94,16 @@ pub fn write_3d(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last
         for i in 0..3 {
             obs[18 + i] = next[i] - target[i];
         }
+        if third {
+            let after = course.lookahead_after(cp);
+            obs[0] = after.x - next.x;
+            obs[1] = after.y - next.y;
+        }
     } else if after_last == NextNextAfterLast::Zero {
         obs[18..21].fill(0.0);
+        if third {
+            obs[..2].fill(0.0);
+        }
     }
 }
 
@@ -133,7 +160,7 @@ mod tests {
         };
         let obs = |f: FinalLookahead, next: usize| {
             let mut c = Course::default();
-            c.set_final_lookahead(f);
+            c.set_lookahead(f, 2);
             c.load(3, &pts, "t").unwrap();
             c.restart_at(next);
             let (mut o3, mut o2) = (vec![0.0; OBS_DIM_3D], vec![0.0; OBS_DIM_2D]);
@@ -152,5 +179,67 @@ mod tests {
         assert_eq!((s2.1[9], s2.1[10]), (2.0, 1.0));
         assert_eq!(&d2.0[..18], &s2.0[..18]);
         assert_eq!(&d2.1[..9], &s2.1[..9]);
+    }
+
+    /// With `lookahead_targets = 3` entries 0 and 1 show the horizontal part of
+    /// `w[cp+2] − w[cp+1]` by hand: the third target while it exists, then the shown segment
+    /// repeated (dummy or straight, as `final_lookahead` says); after the last target they are kept
+    /// or zeroed as entries 18–20 are. Every other entry is the 2-target observation's.
+    #[test]
+    fn a_third_target_replaces_the_world_x_and_y() {
+        // Start, three targets, dummy point.
+        let pts = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 2.0, 0.5),
+            Vec3::new(4.0, 3.0, 1.0),
+            Vec3::new(4.0, -5.0, 1.0),
+        ];
+        let s = RigidBodyState {
+            x_w: Vec3::new(7.0, 8.0, 0.25),
+            v_b: Vec3::zeros(),
+            r_w: Mat3::identity(),
+            omega_b: Vec3::zeros(),
+            t: 0.0,
+        };
+        let obs = |f: FinalLookahead, targets: usize, next: usize, after: NextNextAfterLast| {
+            let mut c = Course::default();
+            c.set_lookahead(f, targets);
+            c.load(4, &pts, "t").unwrap();
+            if next < 4 {
+                c.restart_at(next);
+            } else {
+                c.restart_at(3);
+                // Reaching the last target makes the dummy point current.
+                assert!(c.check_arrival(&pts[3], 0.5).is_some());
+            }
+            let mut o = vec![-1.0; OBS_DIM_3D];
+            write_3d(&mut o, &s, &c, after);
+            o
+        };
+        use FinalLookahead::{Dummy, Straight};
+        let keep = NextNextAfterLast::Keep;
+        // cp = 1: w3 − w2 = (3, 1, ·); cp = 2: w4 − w3 (dummy) = (0, −8) or, straight, w3 − w2.
+        let cases = [
+            (Dummy, 1, [3.0, 1.0]),
+            (Straight, 1, [3.0, 1.0]),
+            (Dummy, 2, [0.0, -8.0]),
+            (Straight, 2, [3.0, 1.0]),
+            // cp = 3, the last target: the shown segment repeated, a + (a − w3).
+            (Dummy, 3, [0.0, -8.0]),
+            (Straight, 3, [3.0, 1.0]),
+        ];
+        for (f, next, xy) in cases {
+            let (two, three) = (obs(f, 2, next, keep), obs(f, 3, next, keep));
+            assert_eq!(&three[..2], &xy, "{f:?}, cp = {next}");
+            assert_eq!(&two[..2], &[7.0, 8.0]);
+            assert_eq!(&two[2..], &three[2..], "{f:?}, cp = {next}");
+        }
+        // After the last target: kept (here the buffer's −1) or zeroed, as entries 18–20.
+        let kept = obs(Dummy, 3, 4, keep);
+        assert_eq!((&kept[..2], &kept[18..21]), (&[-1.0, -1.0][..], &[-1.0; 3][..]));
+        assert_eq!(kept[2], 0.25, "the height stays");
+        let zeroed = obs(Dummy, 3, 4, NextNextAfterLast::Zero);
+        assert_eq!((&zeroed[..2], &zeroed[18..21]), (&[0.0, 0.0][..], &[0.0; 3][..]));
     }
 }

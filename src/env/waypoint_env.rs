@@ -192,7 +192,7 @@ impl<V: Vehicle> WaypointEnv<V> {
         let n = cfg.num_waypoints + 1;
         let actuation = Actuation::new(cfg, &vehicle).map(Box::new);
         let mut course = Course::default();
-        course.set_final_lookahead(cfg.final_lookahead);
+        course.set_lookahead(cfg.final_lookahead, cfg.lookahead_targets);
         let mut env = WaypointEnv {
             vehicle,
             cfg: cfg.clone(),
@@ -635,7 +635,11 @@ impl<V: Vehicle> Environment for WaypointEnv<V> {
             observation_space: BoxSpace::unbounded(V::OBS_DIM),
             action_space: declared,
             effective_action_space: effective,
-            observation_names: V::OBS_NAMES,
+            observation_names: if self.cfg.lookahead_targets == 3 {
+                &super::observation::NAMES_3D_LOOKAHEAD3
+            } else {
+                V::OBS_NAMES
+            },
             action_names: V::ACTION_NAMES,
         }
     }

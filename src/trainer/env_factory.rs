@@ -72,6 +72,15 @@ impl EnvChoice {
         }
     }
 
+    /// How many targets ahead the observation shows (env key `lookahead_targets`; the point mass
+    /// has no course and counts as the default 2).
+    pub fn lookahead_targets(&self) -> usize {
+        match self {
+            EnvChoice::Flight(c) => c.lookahead_targets,
+            EnvChoice::PointMass(_) => 2,
+        }
+    }
+
     /// The kind's name.
     pub fn kind_name(&self) -> &'static str {
         match self {

@@ -73,18 +73,24 @@ pub fn end_reason_counts(eps: &[EpisodeSummary]) -> Option<std::collections::BTr
     Some(counts)
 }
 
+/// The keys of the trained env that an evaluation on another kind keeps: the reward phase and the
+/// observation layout the policy reads.
+pub const KEPT_FOR_KIND: [&str; 3] = ["phase", "final_lookahead", "lookahead_targets"];
+
 /// The `[env]` table for evaluating a policy trained with the table `trained` on the env kind
-/// `kind`: `trained` itself for its own kind, otherwise `{ env = kind }` with the trained `phase`
-/// kept (except for the point mass, which has none).
+/// `kind`: `trained` itself for its own kind, otherwise `{ env = kind }` with the trained
+/// [`KEPT_FOR_KIND`] keys kept (except for the point mass, which has none).
 pub fn env_table_for_kind(trained: &toml::Table, kind: &str) -> toml::Table {
     if Some(kind) == trained.get("env").and_then(|v| v.as_str()) {
         return trained.clone();
     }
     let mut t = toml::Table::new();
     t.insert("env".into(), toml::Value::String(kind.into()));
-    if let Some(phase) = trained.get("phase") {
-        if kind != "point_mass" {
-            t.insert("phase".into(), phase.clone());
+    if kind != "point_mass" {
+        for key in KEPT_FOR_KIND {
+            if let Some(v) = trained.get(key) {
+                t.insert(key.into(), v.clone());
+            }
         }
     }
     t
@@ -99,26 +105,36 @@ pub fn read_env_table(path: &Path) -> Result<toml::Table> {
     })
 }
 
-/// Check that the policy loaded from `path` fits an env of kind `env_kind` with `obs_dim`
-/// observations and `action_dim` actions; the error names both.
+/// Check that the policy loaded from `path` fits env `choice` with `obs_dim` observations and
+/// `action_dim` actions, and that the env shows as many targets ahead as the policy was trained
+/// with (`lookahead_targets`: the same entries mean something else otherwise); the error names both.
 pub fn check_policy_fits(
     loaded: &LoadedPolicy,
     path: &Path,
-    env_kind: &str,
+    choice: &EnvChoice,
     obs_dim: usize,
     action_dim: usize,
 ) -> Result<()> {
     let p = &loaded.policy;
-    if (obs_dim, action_dim) == (p.obs_dim(), p.action_dim()) {
-        return Ok(());
+    if (obs_dim, action_dim) != (p.obs_dim(), p.action_dim()) {
+        return Err(Error::Other(format!(
+            "{}: trained for env `{}` (observations {}, actions {}); env `{}` has observations {obs_dim}, actions {action_dim}",
+            path.display(),
+            loaded.env_kind,
+            p.obs_dim(),
+            p.action_dim(),
+            choice.kind_name(),
+        )));
     }
-    Err(Error::Other(format!(
-        "{}: trained for env `{}` (observations {}, actions {}); env `{env_kind}` has observations {obs_dim}, actions {action_dim}",
-        path.display(),
-        loaded.env_kind,
-        p.obs_dim(),
-        p.action_dim(),
-    )))
+    let trained = super::warm_start::trained_lookahead_targets(&loaded.config)?;
+    if trained != choice.lookahead_targets() {
+        return Err(Error::invalid(
+            "env.lookahead_targets",
+            choice.lookahead_targets(),
+            format!("{} was trained with {trained}: set it in the env", path.display()),
+        ));
+    }
+    Ok(())
 }
 
 /// The largest number of test episodes one evaluation may fly (every episode's summary is kept:

@@ -18,6 +18,7 @@ pub mod rollout;
 pub mod run;
 pub mod tensorboard;
 pub mod toy_env;
+pub mod warm_start;
 
 pub use bench::{bench_networks, bench_training, BenchOptions, BenchReport, NetBenchReport};
 pub use checkpoint::{load_policy, LoadedPolicy};

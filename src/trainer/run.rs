@@ -590,13 +590,32 @@ fn carry_episodes(from: &dyn VecEnvironment, to: &mut dyn VecEnvironment, k: usi
 /// observation and action sizes of the first, and that a phase without `restart` can take over
 /// the episodes of the phase before it. Returns the sizes.
 fn check_phase_envs(cfg: &TrainConfig) -> Result<(usize, usize)> {
-    let first = EnvChoice::parse(&cfg.env)?.make_vec_env(1, cfg.seed, 1)?;
+    let first_choice = EnvChoice::parse(&cfg.env)?;
+    let first = first_choice.make_vec_env(1, cfg.seed, 1)?;
     let dims = (first.obs_dim(), first.action_dim());
     let mut prev = first;
     for k in 0..cfg.phases().len().max(1) {
         let pc = cfg.phase_config(k);
-        let env = EnvChoice::parse(&pc.env)?.make_vec_env(1, pc.seed, 1)?;
-        let eval = pc.eval_env()?.make_vec_env(1, pc.eval.seed, 1)?;
+        let (env_choice, eval_choice) = (EnvChoice::parse(&pc.env)?, pc.eval_env()?);
+        for (what, c) in [("env", &env_choice), ("eval env", &eval_choice)] {
+            if c.lookahead_targets() != first_choice.lookahead_targets() {
+                return Err(Error::invalid(
+                    if cfg.curriculum.is_some() {
+                        format!("curriculum.phase[{k}] {what}.lookahead_targets")
+                    } else {
+                        "eval.env.lookahead_targets".into()
+                    },
+                    c.lookahead_targets(),
+                    format!(
+                        "every env of a run needs the training env's {}: the observation entries \
+                         would mean something else",
+                        first_choice.lookahead_targets()
+                    ),
+                ));
+            }
+        }
+        let env = env_choice.make_vec_env(1, pc.seed, 1)?;
+        let eval = eval_choice.make_vec_env(1, pc.eval.seed, 1)?;
         for (what, e) in [("env", &env), ("eval env", &eval)] {
             if (e.obs_dim(), e.action_dim()) != dims {
                 return Err(Error::invalid(
@@ -670,6 +689,11 @@ fn init_from(
         }
         (None, true) => observer.on_message("init_from has no observation statistics; starting them fresh"),
         (None, false) => {}
+    }
+    let from = super::warm_start::trained_lookahead_targets(&ck.config)?;
+    let to = EnvChoice::parse(&cfg.phase_config(0).env)?.lookahead_targets();
+    if let Some(note) = super::warm_start::adapt_lookahead(learner, from, to)? {
+        observer.on_message(&note);
     }
     if ck.meta.env_kind != kind {
         observer.on_message(&format!(

@@ -333,3 +333,66 @@ fn a_non_finite_reward_keeps_the_return_of_the_steps_before() {
     assert_eq!(s.reward, -2.5, "0 − time_penalty − crash_penalty");
     assert_eq!(env.current_info().episode_return, kept - 2.5);
 }
+
+/// A warm start from 2 targets ahead to 3 (`env.lookahead_targets`) zeroes the first-layer weights
+/// of observation entries 0 and 1 and says so; 3 → 2 is refused, and so is an evaluation env that
+/// shows another number of targets than the training env.
+#[test]
+fn a_warm_start_to_three_targets_ahead_is_prepared_and_the_rest_refused() {
+    let d = tmp("lookahead");
+    let mut first = parse(
+        "seed = 3\nthreads = 1\n[env]\nenv = \"office\"\n[policy]\nhidden = [8]\nobs_norm = true\n[ppo]\n\
+         num_envs = 2\nrollout_steps = 16\n[train]\ntotal_steps = 32\ncheckpoint_every = 32\n[eval]\nevery = 0\n\
+         episodes = 2\n",
+    )
+    .unwrap();
+    run(&first, &d.join("a"), false).0.unwrap();
+    let mut second = first.clone();
+    second.train.init_from = Some(d.join("a/checkpoint.safetensors"));
+    second.ppo.lr = 1e-12;
+    second
+        .env
+        .insert("lookahead_targets".into(), toml::Value::Integer(3));
+    let (r, msgs) = run(&second, &d.join("b"), false);
+    r.unwrap();
+    assert!(
+        msgs.iter().any(|m| m.contains("2 targets ahead to 3")),
+        "{msgs:?}"
+    );
+    let net = flyonic::trainer::load_policy(&d.join("b/checkpoint.safetensors"))
+        .unwrap()
+        .policy
+        .net;
+    for m in [net.actor(), net.critic()] {
+        let l = &m.layers()[0];
+        for row in 0..l.out_dim {
+            let w = &net.params[l.weight + row * l.in_dim..][..3];
+            assert!(w[0].abs() < 1e-9 && w[1].abs() < 1e-9 && w[2] != 0.0, "{w:?}");
+        }
+    }
+    // Evaluating it: another kind keeps its observation layout; an env showing 2 targets is refused.
+    let b = d.join("b/checkpoint.safetensors");
+    let loaded = flyonic::trainer::load_policy(&b).unwrap();
+    let kept = flyonic::trainer::evaluate::env_table_for_kind(&loaded.config.env, "quadrotor3d");
+    assert_eq!(kept.get("lookahead_targets"), Some(&toml::Value::Integer(3)));
+    let two = EnvChoice::parse(&parse("[env]\nenv = \"office\"\n").unwrap().env).unwrap();
+    assert_mentions(
+        &err_of(flyonic::trainer::evaluate::check_policy_fits(
+            &loaded, &b, &two, 21, 4,
+        )),
+        &["env.lookahead_targets", "was trained with 3"],
+    );
+    first.train.init_from = Some(b);
+    assert_mentions(
+        &err_of(run(&first, &d.join("c"), false).0),
+        &["env.lookahead_targets", "from 2 to 3"],
+    );
+    let mut mixed = second;
+    mixed.train.init_from = None;
+    mixed.eval.env = Some(parse("[env]\nenv = \"office\"\n").unwrap().env);
+    assert_mentions(
+        &err_of(run(&mixed, &d.join("e"), false).0),
+        &["eval.env.lookahead_targets", "training env's 3"],
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -509,3 +509,48 @@ fn final_lookahead_straight_reaches_the_env_observation() {
     assert_eq!(&straight[18..21], &[1.0, 2.0, 2.0]);
     assert_eq!(&dummy[..18], &straight[..18]);
 }
+
+/// `lookahead_targets = 3` (improvement): the reset observation's entries 0 and 1 hold the x and y
+/// of `w3 − w2`, every other entry is the default's; the names say so; 4, or 3 on vtol2d, is an
+/// error naming the key.
+#[test]
+fn lookahead_targets_three_reaches_the_env_observation() {
+    let course = [
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(1.0, 2.0, 2.0),
+        Vec3::new(1.0, 9.0, 2.0),
+        Vec3::new(-3.0, 10.0, 4.0),
+        Vec3::new(0.0, 0.0, 9.0),
+    ];
+    let env = |extra: &str| {
+        let cfg = EnvConfig::from_toml_str(
+            &format!("env = \"quadrotor3d\"\nnum_waypoints = 4\ninitial.position = [5.0, 6.0, 0.0]\n{extra}"),
+            "t",
+        )
+        .unwrap();
+        Quadrotor3d::new(&cfg).unwrap()
+    };
+    let (mut two, mut three) = (env(""), env("lookahead_targets = 3"));
+    let (a, b) = (
+        two.reset_with_waypoints(&course).unwrap().to_vec(),
+        three.reset_with_waypoints(&course).unwrap().to_vec(),
+    );
+    assert_eq!(&a[..2], &[5.0, 6.0]);
+    assert_eq!(&b[..2], &[-4.0, 1.0]);
+    assert_eq!(&a[2..], &b[2..]);
+    assert_eq!(two.spec().observation_names[0], "x_W.x");
+    assert_eq!(
+        three.spec().observation_names[..2],
+        ["after_next.x - next.x", "after_next.y - next.y"]
+    );
+    for (text, needle) in [
+        (
+            "env = \"office\"\nlookahead_targets = 4",
+            "must be 2 (the original) or 3",
+        ),
+        ("env = \"vtol2d\"\nlookahead_targets = 3", "quadrotor envs"),
+    ] {
+        let e = EnvConfig::from_toml_str(text, "t").unwrap_err().to_string();
+        assert!(e.contains("lookahead_targets") && e.contains(needle), "{e}");
+    }
+}

@@ -263,3 +263,16 @@ fn tuned_pid_flies_the_office_track() {
     // The minimum-time limit of this model on the office track is 2.675 s; the policies take ~3.2 s.
     assert!(t > 2.675 && t < 27.0, "{t}");
 }
+
+/// The PID reads the world position from observation entries 0–2, which `lookahead_targets = 3`
+/// fills with a segment: such an env is refused, naming the key.
+#[test]
+fn the_pid_refuses_an_env_that_shows_three_targets() {
+    let cfg = flyonic::env::config::EnvConfig::from_toml_str("env = \"office\"\nlookahead_targets = 3", "t")
+        .unwrap();
+    let e = PidPreset::Tuned.controller_for(&cfg).unwrap_err().to_string();
+    assert!(e.contains("lookahead_targets") && e.contains("needs 2"), "{e}");
+    assert!(PidPreset::Tuned
+        .controller_for(&flyonic::env::config::EnvConfig::office())
+        .is_ok());
+}

@@ -176,7 +176,7 @@ impl<V: Vehicle> WaypointEnv<V> {
         match (&s.course, s.status) {
             (None, Status::NotStarted) => {
                 course = Course::default();
-                course.set_final_lookahead(self.cfg.final_lookahead);
+                course.set_lookahead(self.cfg.final_lookahead, self.cfg.lookahead_targets);
             }
             (Some(c), Status::Running | Status::Ended(_)) => {
                 let f = format!("{field}.course");
