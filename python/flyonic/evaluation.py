@@ -31,7 +31,8 @@ def evaluate(
     returning actions of shape ``(num_envs, action_dim)``; it is called once per vector step.
 
     ``env``: ``None`` (a Policy's own training env), a kind (``"quadrotor3d"``, ``"vtol2d"``,
-    ``"office"``, ``"point_mass"``; a Policy's trained phase is kept), or an env config: a dict,
+    ``"office"``, ``"point_mass"``; a Policy's trained phase and observation layout,
+    ``final_lookahead`` and ``lookahead_targets``, are kept), or an env config: a dict,
     TOML text or a path to a TOML file with the keys of a config's ``[env]`` table.
 
     Defaults come from a Policy's training config (``eval.episodes``, ``eval.seed``,

@@ -20,7 +20,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The `[env]` table that `env` names: `None` for the policy's own, a kind name (the trained phase
-/// kept, as `flyonic eval --env KIND`), a dict, TOML text or a path to an env TOML file.
+/// and observation layout kept, as `flyonic eval --env KIND`), a dict, TOML text or a path to an env TOML file.
 fn env_table(env: Option<&Bound<'_, PyAny>>, trained: Option<&toml::Table>) -> PyResult<toml::Table> {
     let Some(env) = env else {
         return trained.cloned().ok_or_else(|| {

@@ -195,3 +195,15 @@ def test_randomised_parameters_are_in_info():
     assert "drawn" not in plain
     with pytest.raises(ValueError, match="randomize.mass"):
         flyonic.FlyonicEnv("quadrotor3d", config={"randomize": {"mass": 0.0}})
+
+
+def test_a_third_target_is_shown_in_place_of_the_world_x_and_y():
+    # The office track: w1 = (7, 1.5), w2 = (5, 3), so w2 − w1 = (−2, 1.5) at the reset.
+    env = flyonic.FlyonicEnv("office", config={"lookahead_targets": 3})
+    obs, _ = env.reset(seed=1)
+    default, _ = flyonic.FlyonicEnv("office").reset(seed=1)
+    assert np.array_equal(obs[:2], [-2.0, 1.5]) and np.array_equal(default[:2], [11.0, 3.0])
+    assert np.array_equal(obs[2:], default[2:])
+    assert env.observation_names[:2] == ("after_next.x - next.x", "after_next.y - next.y")
+    with pytest.raises(ValueError, match="lookahead_targets"):
+        flyonic.FlyonicEnv("vtol2d", config={"lookahead_targets": 3})

@@ -167,6 +167,20 @@ fn load_policy(
         }
     };
     let spec = make_env(&cfg)?.spec();
+    let (obs, act) = (loaded.policy.obs_dim(), loaded.policy.action_dim());
+    if (obs, act) != (spec.obs_dim(), spec.action_dim()) {
+        return Err(Error::invalid(
+            "--controller",
+            path.display(),
+            format!(
+                "the policy maps {obs} observations to {act} actions, but {} has {} and {}",
+                cfg.env.name(),
+                spec.obs_dim(),
+                spec.action_dim()
+            ),
+        ));
+    }
+    // The sizes fit; the number of targets shown must too.
     flyonic::trainer::evaluate::check_policy_fits(
         &loaded,
         path,
