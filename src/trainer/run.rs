@@ -596,15 +596,19 @@ fn check_phase_envs(cfg: &TrainConfig) -> Result<(usize, usize)> {
     let mut prev = first;
     for k in 0..cfg.phases().len().max(1) {
         let pc = cfg.phase_config(k);
+        // The config key an error names: the phase's env (or evaluation env) and `key` in it.
+        let field = |what: &str, key: &str| {
+            if cfg.curriculum.is_some() {
+                format!("curriculum.phase[{k}] {what}{key}")
+            } else {
+                format!("eval.env{key}")
+            }
+        };
         let (env_choice, eval_choice) = (EnvChoice::parse(&pc.env)?, pc.eval_env()?);
         for (what, c) in [("env", &env_choice), ("eval env", &eval_choice)] {
             if c.lookahead_targets() != first_choice.lookahead_targets() {
                 return Err(Error::invalid(
-                    if cfg.curriculum.is_some() {
-                        format!("curriculum.phase[{k}] {what}.lookahead_targets")
-                    } else {
-                        "eval.env.lookahead_targets".into()
-                    },
+                    field(what, ".lookahead_targets"),
                     c.lookahead_targets(),
                     format!(
                         "every env of a run needs the training env's {}: the observation entries \
@@ -619,11 +623,7 @@ fn check_phase_envs(cfg: &TrainConfig) -> Result<(usize, usize)> {
         for (what, e) in [("env", &env), ("eval env", &eval)] {
             if (e.obs_dim(), e.action_dim()) != dims {
                 return Err(Error::invalid(
-                    if cfg.curriculum.is_some() {
-                        format!("curriculum.phase[{k}] {what}")
-                    } else {
-                        "eval.env".into()
-                    },
+                    field(what, ""),
                     format!(
                         "observation length {}, action length {}",
                         e.obs_dim(),
