@@ -41,7 +41,7 @@ pub struct EvalArgs {
     controller: Option<String>,
     /// Evaluate on another environment: a kind (quadrotor3d, vtol2d, office, point_mass: its
     /// faithful env with the trained phase and observation layout (final_lookahead,
-    /// lookahead_targets) kept, or the training env itself when that is of this kind) or an env
+    /// lookahead_targets) kept, or the run's evaluation env itself when that is of this kind) or an env
     /// TOML file. Default: the run's evaluation env (`[eval] env`, else the training
     /// env).
     #[arg(long, value_name = "KIND|FILE")]
@@ -148,7 +148,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         table = if e.ends_with(".toml") || p.is_file() {
             read_env_table(p)?
         } else {
-            env_table_for_kind(&cfg.env, e)
+            env_table_for_kind(&cfg.eval_env_table(), e)
         };
     }
     let choice = EnvChoice::parse(&table)?;

@@ -4,7 +4,6 @@
 use flyonic::controller::PidPreset;
 use flyonic::env::config::{EnvConfig, EnvKind, Phase};
 use flyonic::env::{env_rng, make_env, rollout, Controller, HoverController, RandomController};
-use flyonic::trainer::curriculum::without_training_devices;
 use flyonic::trainer::{EnvChoice, PolicyController};
 use flyonic::Error;
 use std::path::{Path, PathBuf};
@@ -25,8 +24,9 @@ Writes DIR/trajectory.csv (one row per step), DIR/trajectory.json (course, every
 and DIR/trajectory.svg (top and side view of the path with the waypoints and their r_tol circles,
 speed over time).")]
 pub struct FlyArgs {
-    /// Environment (its faithful default config; with a policy file the trained reward phase is
-    /// kept). Default: quadrotor3d, or the env the policy was trained on.
+    /// Environment (its faithful default config; with a policy file the trained reward phase and
+    /// observation layout are kept, and the run's evaluation env is flown when it is of this
+    /// kind). Default: quadrotor3d, or the run's evaluation env of a policy.
     #[arg(long, value_enum, conflicts_with = "config")]
     env: Option<EnvKind>,
     /// Environment config file (TOML, see docs/environments.md); its `env` key picks the env.
@@ -37,7 +37,8 @@ pub struct FlyArgs {
     phase: Option<Phase>,
     /// `hover` (constant hover thrust), `random` (uniform in the declared action space), `pid`,
     /// `pid-tuned` or `pid-notebook` (the Crazyflie cascade, docs/controller.md) or the path of a
-    /// trained policy file (flown in the env it was trained on unless --env or --config).
+    /// trained policy file (flown in its run's evaluation env, the one `flyonic eval` flies,
+    /// unless --env or --config).
     #[arg(long, value_name = "hover|random|pid|pid-tuned|PATH", default_value = "hover")]
     controller: String,
     /// Seed of the waypoint draw (env stream 0) and of the controller's noise.
@@ -126,8 +127,9 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
 }
 
 /// A trained policy as controller, and the env config to fly: `--config` if given, else the faithful
-/// default of `--env` with the policy's reward phase and observation layout (its own config when it
-/// names the env it was trained on), else the config the policy was trained with. The env must have
+/// default of `--env` with the policy's reward phase and observation layout (its run's evaluation
+/// env when that is of the kind `--env` names), else the run's evaluation env (`[eval] env` over
+/// `[env]`, as `flyonic eval` flies by default). The env must have
 /// the policy's observation and action sizes and `lookahead_targets`.
 fn load_policy(
     path: &Path,
@@ -142,7 +144,9 @@ fn load_policy(
         ));
     }
     let (controller, loaded) = PolicyController::load(path, args.seed, args.deterministic)?;
-    let trained = EnvChoice::parse(&without_training_devices(loaded.config.env.clone()))?;
+    // The run's evaluation env (`[eval] env` over `[env]`, without training devices), the one
+    // `flyonic eval` flies by default.
+    let trained = EnvChoice::parse(&loaded.config.eval_env_table())?;
     let cfg = match (given, args.env, trained) {
         (Some(c), _, _) => c,
         (None, Some(kind), EnvChoice::Flight(c)) if c.env == kind => *c,

@@ -134,3 +134,44 @@ fn fly_honours_env_for_a_policy() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A policy of the generalisation protocol trains on horizontal courses in an `office` env and is
+/// evaluated on the office track (`[eval] env`): `flyonic fly` without `--env` and `flyonic eval`
+/// and `fly` with `--env office` all fly the office track, the run's evaluation env.
+#[test]
+fn env_office_flies_the_runs_evaluation_env() {
+    let d = std::env::temp_dir().join(format!("flyonic-fly-evalenv-{}", std::process::id()));
+    let policy = "results/office_generalisation_min_time_stage3/checkpoint.safetensors";
+    for (name, extra) in [("own", &[][..]), ("office", &["--env", "office"][..])] {
+        let dir = d.join(name);
+        let args = [
+            &["--controller", policy, "--deterministic", "--max-steps", "20"][..],
+            extra,
+            &["--out", dir.to_str().unwrap()],
+        ]
+        .concat();
+        let (ok, _, stderr) = fly(&args);
+        assert!(ok, "{stderr}");
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("trajectory.json")).unwrap()).unwrap();
+        assert_eq!(j["waypoints"][1], serde_json::json!([7.0, 1.5, 0.4]), "{name}");
+    }
+    let (code, out, err) = crate::run_flyonic(&[
+        "eval",
+        policy,
+        "--env",
+        "office",
+        "--deterministic",
+        "--episodes",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let bound = j["optimality_gap"]["bound"][0].as_f64().unwrap();
+    assert!(
+        (bound - 2.600).abs() < 0.01,
+        "the office track's bound, got {bound}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
