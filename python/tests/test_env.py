@@ -198,11 +198,12 @@ def test_randomised_parameters_are_in_info():
 
 
 def test_a_third_target_is_shown_in_place_of_the_world_x_and_y():
-    # The office track: w1 = (7, 1.5), w2 = (5, 3), so w2 − w1 = (−2, 1.5) at the reset.
+    # The office track at the reset: target w1 = (7, 1.5), then w2 = (5, 3) and w3 = (−3, 2.5), so
+    # entries 0 and 1 hold w3 − w2 = (−8, −0.5).
     env = flyonic.FlyonicEnv("office", config={"lookahead_targets": 3})
     obs, _ = env.reset(seed=1)
     default, _ = flyonic.FlyonicEnv("office").reset(seed=1)
-    assert np.array_equal(obs[:2], [-2.0, 1.5]) and np.array_equal(default[:2], [11.0, 3.0])
+    assert np.array_equal(obs[:2], [-8.0, -0.5]) and np.array_equal(default[:2], [11.0, 3.0])
     assert np.array_equal(obs[2:], default[2:])
     assert env.observation_names[:2] == ("after_next.x - next.x", "after_next.y - next.y")
     with pytest.raises(ValueError, match="lookahead_targets"):
