@@ -37,5 +37,8 @@ fn every_ablation_config_parses_and_validates() {
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         n += 1;
     }
-    assert_eq!(n, 10, "the ten ablations of results/min_time_ablations/README.md");
+    assert_eq!(
+        n, 11,
+        "the eleven ablations of results/min_time_ablations/README.md"
+    );
 }
