@@ -4,6 +4,7 @@
 use flyonic::controller::PidPreset;
 use flyonic::env::config::{EnvConfig, EnvKind, Phase};
 use flyonic::env::{env_rng, make_env, rollout, Controller, HoverController, RandomController};
+use flyonic::trainer::evaluate::{check_lookahead_fits, env_table_for_kind};
 use flyonic::trainer::{EnvChoice, PolicyController};
 use flyonic::Error;
 use std::path::{Path, PathBuf};
@@ -145,27 +146,23 @@ fn load_policy(
     }
     let (controller, loaded) = PolicyController::load(path, args.seed, args.deterministic)?;
     // The run's evaluation env (`[eval] env` over `[env]`, without training devices), the one
-    // `flyonic eval` flies by default.
-    let trained = EnvChoice::parse(&loaded.config.eval_env_table())?;
-    let cfg = match (given, args.env, trained) {
-        (Some(c), _, _) => c,
-        (None, Some(kind), EnvChoice::Flight(c)) if c.env == kind => *c,
-        (None, Some(kind), EnvChoice::Flight(c)) => EnvConfig {
-            // As `flyonic eval --env KIND` (trainer::evaluate::KEPT_FOR_KIND).
-            phase: c.phase,
-            final_lookahead: c.final_lookahead,
-            lookahead_targets: c.lookahead_targets,
-            ..EnvConfig::default_for(kind)
-        },
-        (None, Some(kind), _) => EnvConfig::default_for(kind),
-        (None, None, EnvChoice::Flight(c)) => *c,
-        (None, None, other) => {
+    // `flyonic eval` flies by default; `--env KIND` picks from it as `flyonic eval --env KIND` does.
+    let own = loaded.config.eval_env_table();
+    let table = match (&given, args.env) {
+        (Some(_), _) => None,
+        (None, Some(kind)) => Some(env_table_for_kind(&own, kind.name())),
+        (None, None) => Some(own),
+    };
+    let cfg = match (given, table.map(|t| EnvChoice::parse(&t)).transpose()?) {
+        (Some(c), _) => c,
+        (None, Some(EnvChoice::Flight(c))) => *c,
+        (None, other) => {
             return Err(Error::invalid(
                 "--controller",
                 path.display(),
                 format!(
                     "the policy was trained on `{}`, which `flyonic fly` cannot fly; pass --env or --config",
-                    other.kind_name()
+                    other.map_or("?", |o| o.kind_name())
                 ),
             ))
         }
@@ -185,12 +182,6 @@ fn load_policy(
         ));
     }
     // The sizes fit; the number of targets shown must too.
-    flyonic::trainer::evaluate::check_policy_fits(
-        &loaded,
-        path,
-        &EnvChoice::Flight(Box::new(cfg.clone())),
-        spec.obs_dim(),
-        spec.action_dim(),
-    )?;
+    check_lookahead_fits(&loaded, path, &EnvChoice::Flight(Box::new(cfg.clone())))?;
     Ok((controller, cfg))
 }

@@ -183,11 +183,15 @@ impl Course {
         self.reached_count = next;
     }
 
-    /// Set what the observation shows ahead of the current target (kept by [`Course::load`]):
-    /// what [`Course::lookahead`] gives for the last target, and how many targets are shown.
-    pub fn set_lookahead(&mut self, f: FinalLookahead, targets: usize) {
-        self.final_lookahead = f;
-        self.lookahead_targets = targets;
+    /// An empty course whose observation shows `targets` targets ahead (2 or 3, env key
+    /// `lookahead_targets`), with `f` as [`Course::lookahead`] for the last target; both are kept
+    /// by [`Course::load`].
+    pub fn with_lookahead(f: FinalLookahead, targets: usize) -> Self {
+        Course {
+            final_lookahead: f,
+            lookahead_targets: targets,
+            ..Course::default()
+        }
     }
 
     /// How many targets ahead the observation shows (2 or 3; 0 on a default course means 2).

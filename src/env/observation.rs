@@ -159,8 +159,7 @@ mod tests {
             t: 0.0,
         };
         let obs = |f: FinalLookahead, next: usize| {
-            let mut c = Course::default();
-            c.set_lookahead(f, 2);
+            let mut c = Course::with_lookahead(f, 2);
             c.load(3, &pts, "t").unwrap();
             c.restart_at(next);
             let (mut o3, mut o2) = (vec![0.0; OBS_DIM_3D], vec![0.0; OBS_DIM_2D]);
@@ -203,8 +202,7 @@ mod tests {
             t: 0.0,
         };
         let obs = |f: FinalLookahead, targets: usize, next: usize, after: NextNextAfterLast| {
-            let mut c = Course::default();
-            c.set_lookahead(f, targets);
+            let mut c = Course::with_lookahead(f, targets);
             c.load(4, &pts, "t").unwrap();
             if next < 4 {
                 c.restart_at(next);

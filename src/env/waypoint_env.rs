@@ -191,8 +191,7 @@ impl<V: Vehicle> WaypointEnv<V> {
         };
         let n = cfg.num_waypoints + 1;
         let actuation = Actuation::new(cfg, &vehicle).map(Box::new);
-        let mut course = Course::default();
-        course.set_lookahead(cfg.final_lookahead, cfg.lookahead_targets);
+        let course = Course::with_lookahead(cfg.final_lookahead, cfg.lookahead_targets);
         let mut env = WaypointEnv {
             vehicle,
             cfg: cfg.clone(),

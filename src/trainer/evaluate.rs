@@ -126,6 +126,12 @@ pub fn check_policy_fits(
             choice.kind_name(),
         )));
     }
+    check_lookahead_fits(loaded, path, choice)
+}
+
+/// Check that env `choice` shows as many targets ahead as the policy loaded from `path` was
+/// trained with (`lookahead_targets`: the same entries mean something else otherwise).
+pub fn check_lookahead_fits(loaded: &LoadedPolicy, path: &Path, choice: &EnvChoice) -> Result<()> {
     let trained = super::warm_start::trained_lookahead_targets(&loaded.config)?;
     if trained != choice.lookahead_targets() {
         return Err(Error::invalid(

@@ -175,8 +175,7 @@ impl<V: Vehicle> WaypointEnv<V> {
         let mut course = self.course.clone();
         match (&s.course, s.status) {
             (None, Status::NotStarted) => {
-                course = Course::default();
-                course.set_lookahead(self.cfg.final_lookahead, self.cfg.lookahead_targets);
+                course = Course::with_lookahead(self.cfg.final_lookahead, self.cfg.lookahead_targets);
             }
             (Some(c), Status::Running | Status::Ended(_)) => {
                 let f = format!("{field}.course");
