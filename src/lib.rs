@@ -29,6 +29,7 @@ pub mod plot;
 pub mod policy;
 pub mod robustness;
 pub mod rotation;
+pub mod splits;
 pub mod trainer;
 pub mod view;
 

@@ -3,7 +3,9 @@
 
 use flyonic::controller::PidPreset;
 use flyonic::env::config::{EnvConfig, EnvKind, Phase};
+use flyonic::env::rollout::Trajectory;
 use flyonic::env::{env_rng, make_env, rollout, Controller, HoverController, RandomController};
+use flyonic::splits::Splits;
 use flyonic::trainer::evaluate::{check_lookahead_fits, env_table_for_kind};
 use flyonic::trainer::{EnvChoice, PolicyController};
 use flyonic::Error;
@@ -20,10 +22,14 @@ Examples:
   flyonic fly --controller runs/quickstart/checkpoint.safetensors --deterministic --out runs/policy
                                                     (a trained checkpoint, flown in its own env)
   flyonic fly --controller runs/quickstart/checkpoint.safetensors --env office --out runs/policy-office
+  flyonic fly --controller results/office_generalisation_min_time_stage5/checkpoint.safetensors \
+      --reference tests/data/office_min_time_lap.csv --out runs/splits
+                                                    (split times against the minimum-time lap)
 
-Writes DIR/trajectory.csv (one row per step), DIR/trajectory.json (course, every state, summary)
-and DIR/trajectory.svg (top and side view of the path with the waypoints and their r_tol circles,
-speed over time).")]
+Writes DIR/trajectory.csv (one row per step), DIR/trajectory.json (course, every state, summary),
+DIR/trajectory.svg (top and side view of the path with the waypoints and their r_tol circles,
+speed over time) and DIR/splits.csv (when each target was reached; with --reference, the time
+lost or gained against it segment by segment), and prints the split times.")]
 pub struct FlyArgs {
     /// Environment (its faithful default config; with a policy file the trained reward phase and
     /// observation layout are kept, and the run's evaluation env is flown when it is of this
@@ -57,6 +63,11 @@ pub struct FlyArgs {
     /// Also write DIR/trajectory.html, the 3D viewer page of the flight (see `flyonic view`).
     #[arg(long)]
     html: bool,
+    /// A flight of the same course to compare split times with: a `trajectory.json` of `flyonic
+    /// fly` or a CSV with `t` and `reached` columns (docs/viewer.md, "Input"), such as
+    /// tests/data/office_min_time_lap.csv, the minimum-time office lap.
+    #[arg(long, value_name = "FILE")]
+    reference: Option<PathBuf>,
 }
 
 /// Run `flyonic fly`.
@@ -79,6 +90,11 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
     if let Some(p) = args.phase {
         cfg.phase = p;
     }
+    let reference = args
+        .reference
+        .as_deref()
+        .map(|p| Reference::read(p, &cfg))
+        .transpose()?;
     let mut env = make_env(&cfg)?;
     let spec = env.spec();
     let mut controller: Box<dyn Controller> = match policy {
@@ -100,7 +116,20 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
         args.seed,
         args.max_steps,
     )?;
-    let files = traj.write_files(&args.out)?;
+    let splits = {
+        let t: Vec<f64> = traj.points.iter().map(|p| p.t).collect();
+        let reached: Vec<usize> = traj.points.iter().map(|p| p.reached).collect();
+        let speed: Vec<f64> = traj.points.iter().map(|p| p.speed).collect();
+        Splits::from_samples("the flight", &t, &reached, Some(&speed))?
+    };
+    if let Some(r) = &reference {
+        r.check_course(&traj)?;
+    }
+    let reference = reference.map(|r| r.splits);
+    let mut files = traj.write_files(&args.out)?;
+    let splits_csv = args.out.join("splits.csv");
+    flyonic::cases::format::write_atomic(&splits_csv, &splits.to_csv(reference.as_ref()))?;
+    files.push(splits_csv);
     let steps = traj.points.len() - 1;
     println!(
         "{} · {} · seed {}: {steps} steps, t = {:.3} s, end: {}, reached {}/{}, return {:.4}{}",
@@ -115,6 +144,7 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
         traj.completion_time
             .map_or(String::new(), |t| format!(", completion time {t:.3} s")),
     );
+    print!("{}", splits.table(reference.as_ref()));
     for f in &files {
         println!("wrote {}", f.display());
     }
@@ -125,6 +155,63 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--reference`: its split times, with the waypoints it flew when the file records them.
+struct Reference {
+    path: PathBuf,
+    splits: Splits,
+    waypoints: Option<Vec<[f64; 3]>>,
+}
+
+impl Reference {
+    /// Read a flight JSON or a CSV with a `reached` column.
+    fn read(path: &Path, cfg: &EnvConfig) -> flyonic::Result<Self> {
+        let (flight, course) = flyonic::view::load::flight_file(path, "reference", cfg.coefficients)?;
+        let reached = flight.reached.as_deref().ok_or_else(|| {
+            Error::invalid(
+                "--reference",
+                path.display(),
+                "needs a `reached` column (targets reached so far, the start counted) to give split times",
+            )
+        })?;
+        let what = path.display().to_string();
+        Ok(Reference {
+            path: path.to_path_buf(),
+            splits: Splits::from_samples(&what, &flight.t, reached, Some(&flight.speed))?,
+            waypoints: course.map(|c| c.waypoints),
+        })
+    }
+
+    /// Refuse a reference of another course (when it records one) or with more targets.
+    fn check_course(&self, traj: &Trajectory) -> flyonic::Result<()> {
+        let same = |w: &Vec<[f64; 3]>| {
+            w.len() == traj.waypoints.len()
+                && w.iter()
+                    .flatten()
+                    .zip(traj.waypoints.iter().flatten())
+                    .all(|(a, b)| (a - b).abs() <= 1e-9)
+        };
+        if self.waypoints.as_ref().is_some_and(|w| !same(w)) {
+            return Err(Error::invalid(
+                "--reference",
+                self.path.display(),
+                "flies another course than this flight (its waypoints differ)",
+            ));
+        }
+        if self.splits.splits.len() > traj.n_targets {
+            return Err(Error::invalid(
+                "--reference",
+                format!(
+                    "{} ({} targets reached)",
+                    self.path.display(),
+                    self.splits.splits.len()
+                ),
+                format!("at most this course's {} targets", traj.n_targets),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// A trained policy as controller, and the env config to fly: `--config` if given, else the faithful

@@ -175,3 +175,94 @@ fn env_office_flies_the_runs_evaluation_env() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `--reference`: split times against the minimum-time office lap. The reference's instants are
+/// the steps at which the lap's own `reached` column (recorded outside this project) counts up,
+/// and the flight's are where its `trajectory.csv` does; the last cumulative loss is the
+/// completion time minus the lap's 2.675 s.
+#[test]
+fn reference_gives_split_times_against_the_minimum_time_lap() {
+    let d = std::env::temp_dir().join(format!("flyonic-fly-splits-{}", std::process::id()));
+    let policy = "results/office_generalisation_min_time_stage5/checkpoint.safetensors";
+    let lap = "tests/data/office_min_time_lap.csv";
+    let out = d.join("splits");
+    let (ok, stdout, stderr) = fly(&[
+        "--controller",
+        policy,
+        "--deterministic",
+        "--reference",
+        lap,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("cumulative loss [ms]"), "{stdout}");
+    let count_up_steps = |text: &str| -> Vec<f64> {
+        let mut rows = text.lines();
+        let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        let (t, reached) = (col("t"), col("reached"));
+        let mut seen = 0;
+        let mut out = Vec::new();
+        for r in rows {
+            let cells: Vec<&str> = r.split(',').collect();
+            let n: usize = cells[reached].parse().unwrap();
+            while seen < n {
+                out.push(cells[t].parse().unwrap());
+                seen += 1;
+            }
+        }
+        out
+    };
+    let lap_t = count_up_steps(&std::fs::read_to_string(lap).unwrap());
+    let steps: Vec<f64> = lap_t.iter().map(|t| (t / 0.025_f64).round()).collect();
+    assert_eq!(steps, vec![0.0, 29.0, 36.0, 57.0, 67.0, 79.0, 88.0, 96.0, 107.0]);
+    let flight_t = count_up_steps(&std::fs::read_to_string(out.join("trajectory.csv")).unwrap());
+    let splits = std::fs::read_to_string(out.join("splits.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = splits
+        .lines()
+        .skip(1)
+        .map(|r| r.split(',').map(|c| c.parse().unwrap_or(f64::NAN)).collect())
+        .collect();
+    assert_eq!(rows.len(), 9, "{splits}");
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(row[0], (k + 1) as f64);
+        assert!((row[1] - flight_t[k]).abs() < 1e-9, "{splits}");
+        assert!((row[4] - lap_t[k]).abs() < 1e-9, "{splits}");
+        assert!((row[8] - (flight_t[k] - lap_t[k])).abs() < 1e-9, "{splits}");
+    }
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("trajectory.json")).unwrap()).unwrap();
+    let completion = j["completion_time"].as_f64().unwrap();
+    assert!((rows[8][8] - (completion - 2.675)).abs() < 1e-9, "{splits}");
+
+    // A reference of another course is refused, and so is one without a `reached` column.
+    let hover = d.join("hover");
+    let (ok, _, stderr) = fly(&["--out", hover.to_str().unwrap(), "--max-steps", "3"]);
+    assert!(ok, "{stderr}");
+    let other = hover.join("trajectory.json");
+    let (ok, _, stderr) = fly(&[
+        "--controller",
+        policy,
+        "--reference",
+        other.to_str().unwrap(),
+        "--out",
+        d.join("x").to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && stderr.contains("--reference") && stderr.contains("another course"),
+        "{stderr}"
+    );
+    let bare = d.join("bare.csv");
+    std::fs::write(&bare, "t,x,y,z\n0,0,0,0\n0.025,0,0,0\n").unwrap();
+    let (ok, _, stderr) = fly(&[
+        "--env",
+        "office",
+        "--reference",
+        bare.to_str().unwrap(),
+        "--out",
+        d.join("y").to_str().unwrap(),
+    ]);
+    assert!(!ok && stderr.contains("`reached` column"), "{stderr}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
