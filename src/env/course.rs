@@ -225,6 +225,26 @@ impl Course {
         }
     }
 
+    /// What a privileged critic sees of the course beyond the observation (trainer key
+    /// `policy.critic_course = m`; docs/training.md, A critic that sees the course): into `out`
+    /// (length `3m + 1`), for `k = 1..=m`, the segment `w[i] − w[i−1]` with `i = cp + 1 + k` (the
+    /// segments after the two targets the observation shows, `cp` the current target), zero where
+    /// `i ≥ N` (past the last target), then the number of targets not yet reached, `N − cp`.
+    pub fn course_ahead(&self, m: usize, out: &mut [f64]) {
+        debug_assert_eq!(out.len(), 3 * m + 1);
+        let cp = self.next;
+        for k in 1..=m {
+            let i = cp + 1 + k;
+            let seg = if i < self.n_targets {
+                self.points[i] - self.points[i - 1]
+            } else {
+                Vec3::zeros()
+            };
+            out[3 * (k - 1)..3 * k].copy_from_slice(seg.as_slice());
+        }
+        out[3 * m] = (self.n_targets - cp) as f64;
+    }
+
     /// All N + 1 points.
     pub fn points(&self) -> &[Vec3] {
         &self.points
@@ -353,6 +373,47 @@ mod tests {
         assert_relative_eq!(c.progress(&p), l0 + l1 + 0.0624970 * l2, max_relative = 1e-6);
         // norm_way excludes the dummy segment.
         assert_relative_eq!(c.norm_way(), l0 + l1, max_relative = 1e-15);
+    }
+
+    /// By hand on the office track (N = 9): at the start the current target is w1, the
+    /// observation shows w1 and w2, so the critic's first segment is w3 − w2 = (−8, −0.5, 0);
+    /// with m = 8 the two segments past w8 are zero; at the last target only the count is left.
+    #[test]
+    fn course_ahead_by_hand_on_the_office_track() {
+        let mut c = Course::default();
+        c.load(9, &crate::path::office_track(), "w").unwrap();
+        c.restart();
+        assert_eq!(c.next_target(), 1);
+        let mut out = vec![f64::NAN; 3 * 8 + 1];
+        c.course_ahead(8, &mut out);
+        let want_segments = [
+            [-8.0, -0.5, 0.0],
+            [-3.0, -1.0, 0.0],
+            [-2.0, 2.0, 0.0],
+            [-1.0, 0.5, 0.0],
+            [-0.5, -1.0, 0.0],
+            [1.0, -2.0, 0.0],
+            [0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0],
+        ];
+        for (k, w) in want_segments.iter().enumerate() {
+            assert_eq!(&out[3 * k..3 * k + 3], w, "segment {}", k + 1);
+        }
+        assert_eq!(out[24], 8.0);
+        c.restart_at(7);
+        let mut one = [f64::NAN; 4];
+        c.course_ahead(1, &mut one);
+        assert_eq!(one, [0.0, 0.0, 0.0, 2.0]);
+        c.restart_at(6);
+        c.course_ahead(1, &mut one);
+        assert_eq!(one, [1.0, -2.0, 0.0, 3.0]);
+        c.restart_at(8);
+        c.course_ahead(1, &mut one);
+        assert_eq!(one, [0.0, 0.0, 0.0, 1.0]);
+        let mut none = [f64::NAN];
+        c.restart();
+        c.course_ahead(0, &mut none);
+        assert_eq!(none, [8.0]);
     }
 
     #[test]

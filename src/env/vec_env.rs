@@ -18,7 +18,7 @@
 //! it), its RNG stream and its episode in progress ([`WaypointEnv`]'s saved episode), so that
 //! `flyonic train --resume` continues bit for bit, with any thread count.
 
-use super::api::StepInfo;
+use super::api::{Environment, StepInfo};
 use super::config::EnvConfig;
 use super::termination::EndReason;
 use super::vector::{EpisodeSummary, VecEnvironment};
@@ -610,6 +610,25 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
 
     /// Every env's RNG stream and episode in progress, in env order (independent of the thread
     /// count). Summaries not yet drained are not part of it.
+    fn course_ahead(&self, m: usize, out: &mut [f64]) -> bool {
+        let w = 3 * m + 1;
+        assert_eq!(
+            out.len(),
+            self.n * w,
+            "course_ahead: out must hold num_envs × (3m + 1) values"
+        );
+        let chunks = lock_chunks(&self.workers);
+        let slots = self
+            .local
+            .slots
+            .iter()
+            .chain(chunks.iter().flat_map(|c| c.envs.slots.iter()));
+        for (s, o) in slots.zip(out.chunks_exact_mut(w)) {
+            s.env.course().course_ahead(m, o);
+        }
+        true
+    }
+
     fn save_state(&self) -> Option<serde_json::Value> {
         let chunks = lock_chunks(&self.workers);
         let envs = self

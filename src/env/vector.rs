@@ -32,6 +32,14 @@ pub trait VecEnvironment {
     /// Move the summaries of the episodes that ended since the last call into `out`
     /// (in env order within a step, steps in order).
     fn drain_finished(&mut self, out: &mut Vec<EpisodeSummary>);
+    /// What a privileged critic sees of each env's course beyond the observation (trainer key
+    /// `policy.critic_course = m`; [`Course::course_ahead`](crate::env::course::Course::course_ahead)):
+    /// `3m + 1` values per env, in env order, for the states the last written `obs` shows. Returns
+    /// false, writing nothing, when this implementation has no course to show (the default).
+    fn course_ahead(&self, m: usize, out: &mut [f64]) -> bool {
+        let _ = (m, out);
+        false
+    }
     /// The full internal state (every env's episode in progress and RNG stream) for an exact
     /// `flyonic train --resume`, or `None` if this implementation cannot save it (the trainer then
     /// resumes with fresh episodes). Added for the trainer; the default keeps existing

@@ -269,6 +269,7 @@ mod tests {
             activation: Activation::Tanh,
             log_std: LogStdMode::StateDependent,
             log_std_init: 0.0,
+            critic_extra: 0,
         };
         let net = ActorCritic::<f32>::new(&spec, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
         let mut p = Policy::new(net.clone(), None, ActionSquash::None);

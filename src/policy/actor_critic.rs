@@ -5,7 +5,9 @@
 //!   are stored as one fused `[2 n_a × h_k]` layer so a forward pass is one product (initialised
 //!   as two separate `Dense(h_k, n_a)` layers, see [`ActorCritic::new`]); with
 //!   state-independent `logσ` the head is `μ` only and `logσ` is a free parameter vector.
-//! * Critic: `obs → h₁ → … → h_k → 1` (activation on the hidden layers, identity output).
+//! * Critic: `obs → h₁ → … → h_k → 1` (activation on the hidden layers, identity output); with a
+//!   privileged critic (`policy.critic_course`) its input is the observation followed by
+//!   `critic_extra` course values, `[obs, c] → h₁ → … → 1`.
 //!
 //! Defaults (3D): 21 → 256 → 256 tanh, 4 actions; (2D): 11 → 128 → 128, 2 actions.
 //!
@@ -45,6 +47,10 @@ pub struct ActorCriticSpec {
     pub log_std: LogStdMode,
     /// Initial value of the free `logσ` (state-independent mode only).
     pub log_std_init: f64,
+    /// Inputs the critic sees after the observation (a privileged critic, `policy.critic_course`;
+    /// 0: the critic sees exactly the observation, as in the original). Its first layer is
+    /// `[h₁ × (obs_dim + critic_extra)]`; the actor is unchanged.
+    pub critic_extra: usize,
 }
 
 impl ActorCriticSpec {
@@ -53,17 +59,18 @@ impl ActorCriticSpec {
     /// state-dependent, else `n_a` plus the free `n_a`-vector) and the critic's (head 1).
     pub fn param_count(&self) -> u64 {
         let na = self.action_dim as u64;
-        let dense = |head: u64| {
-            let mut widths = vec![self.obs_dim as u64];
+        let dense = |inputs: usize, head: u64| {
+            let mut widths = vec![inputs as u64];
             widths.extend(self.hidden.iter().map(|&w| w as u64));
             widths.push(head);
             widths.windows(2).map(|w| (w[0] + 1) * w[1]).sum::<u64>()
         };
+        let od = self.obs_dim;
         let actor = match self.log_std {
-            LogStdMode::StateDependent => dense(2 * na),
-            LogStdMode::StateIndependent => dense(na) + na,
+            LogStdMode::StateDependent => dense(od, 2 * na),
+            LogStdMode::StateIndependent => dense(od, na) + na,
         };
-        actor + dense(1)
+        actor + dense(od + self.critic_extra, 1)
     }
 }
 
@@ -134,6 +141,7 @@ impl<T: Real> ActorCritic<T> {
             LogStdMode::StateDependent => None,
         };
         let mut critic_sizes = sizes;
+        critic_sizes[0] += spec.critic_extra;
         critic_sizes.push(1);
         let critic = Mlp::new(&critic_sizes, spec.activation, Activation::Identity, off);
         let n = critic.end();
@@ -272,6 +280,12 @@ impl<T: Real> ActorCritic<T> {
         self.spec.obs_dim
     }
 
+    /// Length of the critic's input row: the observation and any privileged course values
+    /// (`obs_dim + critic_extra`).
+    pub fn critic_input_dim(&self) -> usize {
+        self.spec.obs_dim + self.spec.critic_extra
+    }
+
     /// Action length.
     pub fn action_dim(&self) -> usize {
         self.spec.action_dim
@@ -316,6 +330,7 @@ mod tests {
             activation: Activation::Tanh,
             log_std: LogStdMode::StateDependent,
             log_std_init: 0.0,
+            critic_extra: 0,
         }
     }
 
@@ -403,6 +418,7 @@ mod tests {
             activation: Activation::Tanh,
             log_std: LogStdMode::StateDependent,
             log_std_init: 0.0,
+            critic_extra: 0,
         };
         let ac = ActorCritic::<f32>::new(&spec, &mut ChaCha8Rng::seed_from_u64(9)).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(9);

@@ -193,6 +193,7 @@ pub fn bench_networks(obs_dim: usize, action_dim: usize, hidden: &[usize]) -> Re
     let adv: Vec<f32> = (0..rows).map(|_| rng.random_range(-1.0..1.0)).collect();
     let batch = Batch {
         obs: &x,
+        critic_obs: &x,
         actions: &a,
         old_log_probs: &lp,
         advantages: &adv,

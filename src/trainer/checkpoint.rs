@@ -7,8 +7,10 @@
 //!   `actor.log_std.weight|bias` (or `actor.log_std`), `critic.trunk.{i}.weight|bias`,
 //!   `critic.out.weight|bias`;
 //! * ADAM moments, F32: `optimizer.exp_avg.<name>`, `optimizer.exp_avg_sq.<name>` (PyTorch's names);
-//! * observation statistics, F64: `obs_norm.mean`, `obs_norm.var` (if used);
+//! * observation statistics, F64: `obs_norm.mean`, `obs_norm.var` (if used), and a privileged
+//!   critic's course statistics `critic_norm.mean`, `critic_norm.var` (with `policy.critic_course`);
 //! * the rollout in progress: `rollout.obs`, `rollout.actions`, `rollout.log_probs` (F32),
+//!   `rollout.critic_obs` (F32, a privileged critic's inputs),
 //!   `rollout.rewards` (F64), `rollout.dones` (U8), and the current observations `env.obs` (F64).
 //!
 //! The safetensors metadata holds `format`, `env`, `step` as plain strings and `flyonic`: a JSON
@@ -32,7 +34,7 @@
 
 use super::config::{PolicyConfig, TrainConfig};
 use super::learner::Learner;
-use crate::policy::{ActorCritic, ActorCriticSpec, Adam, LogStdMode, Policy, RunningMeanStd};
+use crate::policy::{ActorCritic, ActorCriticSpec, Adam, LogStdMode, Policy, RunningMeanStd, TensorInfo};
 use crate::{Error, Result};
 use rand_chacha::ChaCha8Rng;
 use safetensors::{Dtype, SafeTensors};
@@ -92,6 +94,9 @@ pub struct CheckpointMeta {
     pub shuffle_rng: ChaCha8Rng,
     /// Rows merged into the observation statistics.
     pub obs_norm_count: Option<f64>,
+    /// Rows merged into a privileged critic's course statistics (absent before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub critic_norm_count: Option<f64>,
     /// Filled rollout slots.
     pub rollout_len: usize,
     /// The environments' own state, if they could save it.
@@ -238,19 +243,24 @@ pub fn encode(
             f32_bytes(&learner.adam.v[r]),
         ));
     }
-    if let Some(s) = &learner.obs_norm {
-        named.push((
-            "obs_norm.mean".into(),
-            Dtype::F64,
-            vec![s.dim()],
-            f64_bytes(&s.mean),
-        ));
-        named.push((
-            "obs_norm.var".into(),
-            Dtype::F64,
-            vec![s.dim()],
-            f64_bytes(&s.var),
-        ));
+    for (stem, stats) in [
+        ("obs_norm", &learner.obs_norm),
+        ("critic_norm", &learner.critic_norm),
+    ] {
+        if let Some(s) = stats {
+            named.push((
+                format!("{stem}.mean"),
+                Dtype::F64,
+                vec![s.dim()],
+                f64_bytes(&s.mean),
+            ));
+            named.push((
+                format!("{stem}.var"),
+                Dtype::F64,
+                vec![s.dim()],
+                f64_bytes(&s.var),
+            ));
+        }
     }
     let b = &learner.buffer;
     let (n, od, na) = (b.num_envs, b.obs_dim, b.action_dim);
@@ -262,6 +272,15 @@ pub fn encode(
             vec![rows, od],
             f32_bytes(&b.obs[..rows * od]),
         ));
+        if b.critic_dim > 0 {
+            let cd = b.critic_dim;
+            named.push((
+                "rollout.critic_obs".into(),
+                Dtype::F32,
+                vec![rows, cd],
+                f32_bytes(&b.critic_obs[..rows * cd]),
+            ));
+        }
         named.push((
             "rollout.actions".into(),
             Dtype::F32,
@@ -311,6 +330,7 @@ pub fn encode(
         policy_rng: learner.policy_rng.clone(),
         shuffle_rng: learner.shuffle_rng.clone(),
         obs_norm_count: learner.obs_norm.as_ref().map(|s| s.count),
+        critic_norm_count: learner.critic_norm.as_ref().map(|s| s.count),
         rollout_len: b.len,
         env_state,
         run,
@@ -555,7 +575,7 @@ impl Checkpoint {
             )));
         }
         for t in net.tensors().to_vec() {
-            let v = self.read_f32(&t.name, &t.shape).map_err(|e| {
+            let v = self.read_param(&t.name, &t, net).map_err(|e| {
                 Error::Other(format!(
                     "{e} (checkpoint network: hidden {:?}, {:?})",
                     self.config.policy.hidden, self.config.policy.log_std
@@ -564,6 +584,37 @@ impl Checkpoint {
             net.params[t.offset..t.offset + t.len()].copy_from_slice(&v);
         }
         Ok(())
+    }
+
+    /// The stored tensor `name` (a weight or one of its ADAM moments) for the place `t` of `net`.
+    /// The critic's first layer of a checkpoint without a privileged critic, loaded into one with
+    /// `policy.critic_course ≥ 1`, is widened by zero columns for the course inputs (docs/training.md,
+    /// A critic that sees the course): the widened critic computes what the stored one did.
+    fn read_param(&self, name: &str, t: &TensorInfo, net: &ActorCritic<f32>) -> Result<Vec<f32>> {
+        let first = &net.critic().layers()[0];
+        let (have, want) = (self.config.critic_extra(), net.spec().critic_extra);
+        if t.offset != first.weight || have == want {
+            return self.read_f32(name, &t.shape);
+        }
+        if have != 0 {
+            return Err(Error::invalid(
+                "policy.critic_course",
+                self.config.policy.critic_course,
+                format!(
+                    "the checkpoint {} was trained with policy.critic_course = {}; a warm start can keep it \
+                     or add a course to a critic that had none",
+                    self.path.display(),
+                    self.config.policy.critic_course
+                ),
+            ));
+        }
+        let (rows, od, cols) = (first.out_dim, net.obs_dim(), first.in_dim);
+        let stored = self.read_f32(name, &[rows, od])?;
+        let mut v = vec![0.0; rows * cols];
+        for (dst, src) in v.chunks_exact_mut(cols).zip(stored.chunks_exact(od)) {
+            dst[..od].copy_from_slice(src);
+        }
+        Ok(v)
     }
 
     /// Copy ADAM's moments and scalars into `adam` (sized for `net`).
@@ -609,10 +660,13 @@ impl Checkpoint {
         }
         for t in net.tensors() {
             let r = t.offset..t.offset + t.len();
-            adam.m[r.clone()]
-                .copy_from_slice(&self.read_f32(&format!("optimizer.exp_avg.{}", t.name), &t.shape)?);
+            adam.m[r.clone()].copy_from_slice(&self.read_param(
+                &format!("optimizer.exp_avg.{}", t.name),
+                t,
+                net,
+            )?);
             let name = format!("optimizer.exp_avg_sq.{}", t.name);
-            let v = self.read_f32(&name, &t.shape)?;
+            let v = self.read_param(&name, t, net)?;
             if let Some(i) = v.iter().position(|&x| x < 0.0) {
                 return Err(self.err(format!(
                     "tensor `{name}` holds a negative second moment ({}) at index {i}; the checkpoint is corrupt",
@@ -628,24 +682,37 @@ impl Checkpoint {
 
     /// The observation statistics, if the policy was trained with them.
     pub fn obs_norm(&self) -> Result<Option<RunningMeanStd>> {
-        match self.meta.obs_norm_count {
+        self.running_stats("obs_norm", self.meta.obs_norm_count, self.meta.obs_dim)
+    }
+
+    /// A privileged critic's course statistics, if the run had them (`policy.critic_course`).
+    pub fn critic_norm(&self) -> Result<Option<RunningMeanStd>> {
+        self.running_stats(
+            "critic_norm",
+            self.meta.critic_norm_count,
+            self.config.critic_extra(),
+        )
+    }
+
+    /// The statistics `stem.mean`, `stem.var` of `d` dimensions merged from `count` rows.
+    fn running_stats(&self, stem: &str, count: Option<f64>, d: usize) -> Result<Option<RunningMeanStd>> {
+        match count {
             None => Ok(None),
             Some(count) => {
                 if !(count.is_finite() && count > 0.0) {
                     return Err(self.err(format!(
-                        "`obs_norm_count` = {count} is out of range (finite and > 0); the checkpoint is corrupt"
+                        "`{stem}_count` = {count} is out of range (finite and > 0); the checkpoint is corrupt"
                     )));
                 }
-                let d = self.meta.obs_dim;
-                let var = self.read_f64("obs_norm.var", d)?;
+                let var = self.read_f64(&format!("{stem}.var"), d)?;
                 if let Some(i) = var.iter().position(|&x| x < 0.0) {
                     return Err(self.err(format!(
-                        "tensor `obs_norm.var` holds a negative variance ({}) at index {i}; the checkpoint is corrupt",
+                        "tensor `{stem}.var` holds a negative variance ({}) at index {i}; the checkpoint is corrupt",
                         var[i]
                     )));
                 }
                 Ok(Some(RunningMeanStd {
-                    mean: self.read_f64("obs_norm.mean", d)?,
+                    mean: self.read_f64(&format!("{stem}.mean"), d)?,
                     var,
                     count,
                 }))
@@ -691,6 +758,7 @@ impl Checkpoint {
         self.load_adam(&learner.net, &mut learner.adam)?;
         learner.adam.lr = self.meta.adam.lr;
         learner.obs_norm = self.obs_norm()?;
+        learner.critic_norm = self.critic_norm()?;
         learner.policy_rng = self.meta.policy_rng.clone();
         learner.shuffle_rng = self.meta.shuffle_rng.clone();
         learner.step = self.meta.step;
@@ -707,6 +775,10 @@ impl Checkpoint {
         let rows = len * n;
         if rows > 0 {
             b.obs[..rows * od].copy_from_slice(&self.read_f32("rollout.obs", &[rows, od])?);
+            let cd = b.critic_dim;
+            if cd > 0 {
+                b.critic_obs[..rows * cd].copy_from_slice(&self.read_f32("rollout.critic_obs", &[rows, cd])?);
+            }
             b.actions[..rows * na].copy_from_slice(&self.read_f32("rollout.actions", &[rows, na])?);
             b.log_probs[..rows].copy_from_slice(&self.read_f32("rollout.log_probs", &[rows])?);
             b.rewards[..rows].copy_from_slice(&self.read_f64("rollout.rewards", rows)?);
@@ -729,23 +801,26 @@ impl Checkpoint {
 
 /// Parameters of the networks `spec` describes (the layout of [`ActorCritic`]: actor
 /// `obs → hidden… → head` with a head of `2·actions` (state-dependent logσ) or `actions` plus a
-/// free `actions`-vector, critic `obs → hidden… → 1`; every layer `in·out + out`), or `None` if the
-/// count overflows.
+/// free `actions`-vector, critic `obs (+ critic_extra) → hidden… → 1`; every layer `in·out + out`),
+/// or `None` if the count overflows.
 fn declared_params(spec: &ActorCriticSpec) -> Option<usize> {
     let na = spec.action_dim;
     let (head, free) = match spec.log_std {
         LogStdMode::StateDependent => (na.checked_mul(2)?, 0),
         LogStdMode::StateIndependent => (na, na),
     };
-    let mlp = |out: usize| {
-        let mut sizes = vec![spec.obs_dim];
+    let mlp = |inputs: usize, out: usize| {
+        let mut sizes = vec![inputs];
         sizes.extend(&spec.hidden);
         sizes.push(out);
         sizes.windows(2).try_fold(0usize, |acc, w| {
             acc.checked_add(w[0].checked_mul(w[1])?.checked_add(w[1])?)
         })
     };
-    mlp(head)?.checked_add(free)?.checked_add(mlp(1)?)
+    let critic_in = spec.obs_dim.checked_add(spec.critic_extra)?;
+    mlp(spec.obs_dim, head)?
+        .checked_add(free)?
+        .checked_add(mlp(critic_in, 1)?)
 }
 
 /// A trained policy with what it was trained for (for `flyonic eval` and `flyonic fly`).
@@ -787,6 +862,70 @@ mod tests {
         let d = std::env::temp_dir().join(format!("flyonic-ckpt-{}-{name}", std::process::id()));
         std::fs::create_dir_all(&d).unwrap();
         d.join("c.safetensors")
+    }
+
+    /// A small office learner (`critic_course` segments for its critic), its ADAM moments made
+    /// non-zero, saved at `tmp(name)`.
+    fn office_saved(name: &str, critic_course: usize) -> (Learner, PathBuf) {
+        let text = format!(
+            "[env]\nenv = \"office\"\n[policy]\nhidden = [6, 5]\nobs_norm = true\ncritic_course = {critic_course}\n\
+             [ppo]\nnum_envs = 2\nrollout_steps = 8\n"
+        );
+        let cfg = TrainConfig::from_toml_str(&text, Path::new("t.toml")).unwrap();
+        let mut l = Learner::new(&cfg, 21, 4).unwrap();
+        let n = l.net.params.len();
+        l.adam.m = (0..n).map(|i| 1.0 + i as f32).collect();
+        l.adam.v = (0..n).map(|i| 2.0 + i as f32).collect();
+        let p = tmp(name);
+        save(&p, &l, "office", &[0.0; 42], None, serde_json::Value::Null).unwrap();
+        (l, p)
+    }
+
+    /// A critic that saw only the observation, loaded into one that also sees the course: the
+    /// actor is the same, the critic gives the same value whatever the course inputs hold, and
+    /// the new columns and their ADAM moments are zero. Changing or dropping a course is refused.
+    #[test]
+    fn a_warm_start_adds_zero_course_columns_to_the_critic() {
+        use crate::policy::MlpWorkspace;
+        let (plain, p) = office_saved("critic-widen", 0);
+        let (mut wide, _) = office_saved("critic-wide", 2);
+        let ck = Checkpoint::read(&p).unwrap();
+        ck.load_weights(&mut wide.net).unwrap();
+        ck.load_adam(&wide.net, &mut wide.adam).unwrap();
+        let (a, b) = (plain.net.actor(), wide.net.actor());
+        assert_eq!(
+            &plain.net.params[a.layers()[0].weight..a.end()],
+            &wide.net.params[b.layers()[0].weight..b.end()]
+        );
+        let first = &wide.net.critic().layers()[0];
+        assert_eq!((first.in_dim, first.out_dim), (21 + 7, 6));
+        for row in 0..6 {
+            for c in 21..28 {
+                let i = first.weight + row * 28 + c;
+                assert_eq!(
+                    (wide.net.params[i], wide.adam.m[i], wide.adam.v[i]),
+                    (0.0, 0.0, 0.0)
+                );
+            }
+        }
+        let obs: Vec<f32> = (0..21).map(|i| (i as f32 * 0.37).sin()).collect();
+        let mut with_course = obs.clone();
+        with_course.extend((0..7).map(|i| 3.0 - i as f32));
+        let mut w1 = MlpWorkspace::new(plain.net.critic(), 1);
+        let mut w2 = MlpWorkspace::new(wide.net.critic(), 1);
+        plain.net.critic().forward(&plain.net.params, &obs, 1, &mut w1);
+        wide.net
+            .critic()
+            .forward(&wide.net.params, &with_course, 1, &mut w2);
+        assert_eq!(w1.output(1), w2.output(1));
+
+        let (_, p2) = office_saved("critic-two", 2);
+        let ck2 = Checkpoint::read(&p2).unwrap();
+        for m in [0, 3] {
+            let (mut other, _) = office_saved(&format!("critic-to-{m}"), m);
+            let e = ck2.load_weights(&mut other.net).unwrap_err().to_string();
+            assert!(e.contains("policy.critic_course") && e.contains("= 2"), "{e}");
+        }
     }
 
     /// The toy config, a fresh learner for it, and its checkpoint saved at `tmp(name)`.

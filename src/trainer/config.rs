@@ -71,12 +71,13 @@ pub struct MemoryEstimate {
     /// The rollout, with `S₁ = (T + 1)·N` slots and `S = T·N` transitions: network inputs,
     /// actions and log-probs (f32) and values (f64) per slot, rewards, advantages, returns (f64),
     /// the done flag and the shuffle index (u32) per transition:
-    /// `S₁·(4·(obs + act + 1) + 8) + 29·S`.
+    /// `S₁·(4·(obs + c + act + 1) + 8) + 29·S`, with `c = obs + 3m + 1` the row of a privileged
+    /// critic (`policy.critic_course = m`), else 0.
     pub rollout_bytes: f64,
     /// Activations and their gradients (f32) of both networks for one minibatch (the shards
     /// together) and for acting on `N` envs, with the minibatch's copied inputs:
-    /// `(B + N)·4·(2·(H + head) + 2·(H + 1) + obs + act + 4)`, `H` the summed hidden widths,
-    /// `head` the actor's output width.
+    /// `(B + N)·4·(2·(H + head) + 2·(H + 1) + obs + c + act + 4)`, `H` the summed hidden widths,
+    /// `head` the actor's output width, `c` as above.
     pub workspace_bytes: f64,
 }
 
@@ -141,6 +142,16 @@ pub struct PolicyConfig {
     pub action_high: Vec<f64>,
     /// Normalise observations with running statistics (off in the original).
     pub obs_norm: bool,
+    /// A privileged critic (not in the original; default 0, off): the critic also sees up to this
+    /// many course segments after the two targets the observation shows, and the number of
+    /// targets left ([`crate::env::course::Course::course_ahead`]; docs/training.md, A critic that
+    /// sees the course). The actor, and so every exported policy, is unchanged.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub critic_course: usize,
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
 }
 
 /// Sample → env action map (see [`crate::policy::ActionSquash`]).
@@ -322,6 +333,7 @@ impl Default for PolicyConfig {
             action_low: Vec::new(),
             action_high: Vec::new(),
             obs_norm: false,
+            critic_course: 0,
         }
     }
 }
@@ -473,7 +485,13 @@ impl TrainConfig {
     /// the environment is built: see [`TrainConfig::validate_for_env`]).
     pub fn validate(&self) -> Result<()> {
         count("threads", self.threads as u64, 1, 256)?;
-        self.env_kind()?;
+        if self.env_kind()? == "point_mass" && self.policy.critic_course > 0 {
+            return Err(Error::invalid(
+                "policy.critic_course",
+                self.policy.critic_course,
+                "needs a flight env with a waypoint course (the point-mass env has none); set it to 0",
+            ));
+        }
         if let Some(im) = &self.imitation {
             im.validate()?;
         }
@@ -501,6 +519,7 @@ impl TrainConfig {
             count(&format!("policy.hidden[{i}]"), w as u64, 1, 65_536)?;
         }
         crate::error::ensure_finite("policy.log_std_init", p.log_std_init)?;
+        count("policy.critic_course", p.critic_course as u64, 0, 64)?;
         if p.squash == SquashKind::None && !(p.action_low.is_empty() && p.action_high.is_empty()) {
             return Err(Error::invalid(
                 "policy.action_low/action_high",
@@ -580,11 +599,19 @@ impl TrainConfig {
         };
         let h = self.policy.hidden.iter().map(|&w| w as f64).sum::<f64>();
         let minibatch = (t * n / o.minibatches as f64).ceil();
+        // A privileged critic's input rows (observation and course values), stored per slot and
+        // copied per minibatch row; none without one.
+        let cd = match self.critic_extra() {
+            0 => 0.0,
+            e => od + e as f64,
+        };
         MemoryEstimate {
             params,
             network_bytes: (7.0 + o.grad_shards as f64) * 4.0 * params as f64,
-            rollout_bytes: (t + 1.0) * n * (4.0 * (od + na + 1.0) + 8.0) + 29.0 * t * n,
-            workspace_bytes: (minibatch + n) * 4.0 * (2.0 * (h + head) + 2.0 * (h + 1.0) + od + na + 4.0),
+            rollout_bytes: (t + 1.0) * n * (4.0 * (od + cd + na + 1.0) + 8.0) + 29.0 * t * n,
+            workspace_bytes: (minibatch + n)
+                * 4.0
+                * (2.0 * (h + head) + 2.0 * (h + 1.0) + od + cd + na + 4.0),
         }
     }
 
@@ -650,6 +677,16 @@ impl TrainConfig {
             activation: self.policy.activation,
             log_std: self.policy.log_std,
             log_std_init: self.policy.log_std_init,
+            critic_extra: self.critic_extra(),
+        }
+    }
+
+    /// Inputs the critic sees beyond the observation: `3m + 1` for `policy.critic_course = m ≥ 1`
+    /// (m segments and the count of targets left), else 0.
+    pub fn critic_extra(&self) -> usize {
+        match self.policy.critic_course {
+            0 => 0,
+            m => 3 * m + 1,
         }
     }
 

@@ -62,6 +62,9 @@ pub struct Learner {
     pub adam: Adam<f32>,
     /// Running observation statistics (when `policy.obs_norm`).
     pub obs_norm: Option<RunningMeanStd>,
+    /// Running statistics of a privileged critic's course values (when `policy.obs_norm` and
+    /// `policy.critic_course ≥ 1`).
+    pub critic_norm: Option<RunningMeanStd>,
     /// Action-sampling RNG.
     pub policy_rng: ChaCha8Rng,
     /// Minibatch-shuffle RNG.
@@ -83,6 +86,11 @@ pub struct Learner {
     truncated: Vec<bool>,
     /// The `[imitation]` demonstration, when configured.
     demo: Option<Demonstration>,
+    /// The course values of the current states, `N × critic_extra` (privileged critic only).
+    course: Vec<f64>,
+    /// Their normalised form, and the critic input rows `N × (obs_dim + critic_extra)`.
+    course_inputs: Vec<f32>,
+    critic_rows: Vec<f32>,
 }
 
 impl Learner {
@@ -108,12 +116,19 @@ impl Learner {
                 }
             },
         };
+        let extra = cfg.critic_extra();
+        let critic_dim = if extra > 0 { obs_dim + extra } else { 0 };
         Ok(Learner {
             adam: Adam::new(net.num_params(), p.lr, p.adam_beta1, p.adam_beta2, p.adam_eps),
             obs_norm: cfg.policy.obs_norm.then(|| RunningMeanStd::new(obs_dim)),
+            critic_norm: (cfg.policy.obs_norm && extra > 0).then(|| RunningMeanStd::new(extra)),
+            course: vec![0.0; n * extra],
+            course_inputs: vec![0.0; n * extra],
+            critic_rows: vec![0.0; n * critic_dim],
             policy_rng: stream(cfg.seed, STREAM_POLICY),
             shuffle_rng: stream(cfg.seed, STREAM_SHUFFLE),
-            buffer: RolloutBuffer::new(p.rollout_steps, n, obs_dim, action_dim),
+            buffer: RolloutBuffer::new(p.rollout_steps, n, obs_dim, action_dim)
+                .with_critic_inputs(critic_dim),
             step: 0,
             updates: 0,
             times: PhaseTimes::default(),
@@ -190,11 +205,49 @@ impl Learner {
             &mut self.policy_rng,
             &mut self.actions,
         );
+        let x = self.acting.net_inputs(n);
+        let extra = self.cfg.critic_extra();
+        if extra > 0 {
+            let od = x.len() / n;
+            match &self.critic_norm {
+                Some(s) => s.normalize(&self.course, n, &mut self.course_inputs),
+                None => self
+                    .course_inputs
+                    .iter_mut()
+                    .zip(&self.course)
+                    .for_each(|(o, &c)| *o = c as f32),
+            }
+            for (i, row) in self.critic_rows.chunks_exact_mut(od + extra).enumerate() {
+                row[..od].copy_from_slice(&x[i * od..(i + 1) * od]);
+                row[od..].copy_from_slice(&self.course_inputs[i * extra..(i + 1) * extra]);
+            }
+        }
         self.buffer.push_act(
-            self.acting.net_inputs(n),
+            x,
+            &self.critic_rows,
             self.acting.raw_actions(n),
             self.acting.log_probs(n),
         );
+    }
+
+    /// Read the privileged critic's course values of the current states from `env` (module
+    /// docs; nothing without `policy.critic_course`).
+    fn read_course(&mut self, env: &dyn VecEnvironment) -> Result<()> {
+        let m = self.cfg.policy.critic_course;
+        if m == 0 {
+            return Ok(());
+        }
+        if !env.course_ahead(m, &mut self.course) {
+            return Err(Error::invalid(
+                "policy.critic_course",
+                m,
+                "needs a flight env with a waypoint course (this env shows none); set it to 0",
+            ));
+        }
+        if let Some(s) = &mut self.critic_norm {
+            s.update(&self.course, self.cfg.ppo.num_envs);
+        }
+        Ok(())
     }
 
     /// One vector step (module docs). `obs` holds the current observations and is overwritten with
@@ -205,6 +258,7 @@ impl Learner {
         if let Some(s) = &mut self.obs_norm {
             s.update(obs, n);
         }
+        self.read_course(env)?;
         self.act(obs);
         let mut stats = None;
         let t1 = Instant::now();

@@ -76,6 +76,9 @@ impl LossParams {
 pub struct Batch<'a, T> {
     /// Network inputs `len × obs_dim`.
     pub obs: &'a [T],
+    /// The critic's inputs `len × (obs_dim + critic_extra)`: `obs` itself when the critic sees
+    /// only the observation (`critic_extra = 0`).
+    pub critic_obs: &'a [T],
     /// Unsquashed actions `len × action_dim`.
     pub actions: &'a [T],
     /// `log π_old`.
@@ -211,7 +214,8 @@ pub fn loss_and_grad<T: Real>(
         .backward(&net.params, batch.obs, n, &mut ws.actor, grads);
 
     // Critic.
-    net.critic().forward(&net.params, batch.obs, n, &mut ws.critic);
+    net.critic()
+        .forward(&net.params, batch.critic_obs, n, &mut ws.critic);
     {
         let (out, dout) = ws.critic.output_and_grad_mut(n);
         for i in 0..n {
@@ -240,7 +244,7 @@ pub fn loss_and_grad<T: Real>(
     }
     s.loss += hp.critic_weight * s.value_loss;
     net.critic()
-        .backward(&net.params, batch.obs, n, &mut ws.critic, grads);
+        .backward(&net.params, batch.critic_obs, n, &mut ws.critic, grads);
     s
 }
 
@@ -277,6 +281,8 @@ struct Shard {
     ws: LossWorkspace<f32>,
     grads: Vec<f32>,
     obs: Vec<f32>,
+    /// Privileged critic inputs (empty when the critic reads `obs`).
+    critic_obs: Vec<f32>,
     actions: Vec<f32>,
     logp: Vec<f32>,
     adv: Vec<f32>,
@@ -301,11 +307,14 @@ impl PpoUpdater {
         let minibatch = cfg.minibatch_size();
         let cap = minibatch.div_ceil(s);
         let (od, na, np) = (net.obs_dim(), net.action_dim(), net.num_params());
+        let cd = net.critic_input_dim();
+        let privileged = cd != od;
         let shards = (0..s)
             .map(|_| Shard {
                 ws: LossWorkspace::new(net, cap),
                 grads: vec![0.0; np],
                 obs: vec![0.0; cap * od],
+                critic_obs: vec![0.0; if privileged { cap * cd } else { 0 }],
                 actions: vec![0.0; cap * na],
                 logp: vec![0.0; cap],
                 adv: vec![0.0; cap],
@@ -347,9 +356,12 @@ impl PpoUpdater {
     /// `V(s)` for every slot of the buffer (step 1).
     pub fn compute_values(&mut self, net: &ActorCritic<f32>, buffer: &mut RolloutBuffer) {
         let rows = buffer.len * buffer.num_envs;
-        let od = buffer.obs_dim;
+        // The fields directly (not `critic_inputs()`), so that `values` can be borrowed mutably.
+        let (obs, od) = match buffer.critic_dim {
+            0 => (&buffer.obs, buffer.obs_dim),
+            d => (&buffer.critic_obs, d),
+        };
         let per = rows.div_ceil(self.shards.len()).max(1);
-        let obs = &buffer.obs;
         let work = |(j, (sh, out)): (usize, (&mut Shard, &mut [f64]))| {
             let start = j * per;
             let cap = sh.ws.critic.max_batch();
@@ -408,6 +420,7 @@ impl PpoUpdater {
         let b = self.minibatch;
         let s = self.shards.len();
         let (od, na) = (buffer.obs_dim, buffer.action_dim);
+        let cd = buffer.critic_dim;
         let mut count = 0usize;
         for _epoch in 0..cfg.ppo.epochs {
             // A fresh permutation of 0..T·N each epoch (RLZoo: `shuffle!(rng, Vector(1:n))`).
@@ -433,6 +446,8 @@ impl PpoUpdater {
                     for (r, &k) in rows.iter().enumerate() {
                         let k = k as usize;
                         sh.obs[r * od..(r + 1) * od].copy_from_slice(&buf.obs[k * od..(k + 1) * od]);
+                        sh.critic_obs[r * cd..(r + 1) * cd]
+                            .copy_from_slice(&buf.critic_obs[k * cd..(k + 1) * cd]);
                         sh.actions[r * na..(r + 1) * na].copy_from_slice(&buf.actions[k * na..(k + 1) * na]);
                         sh.logp[r] = buf.log_probs[k];
                         sh.adv[r] = ((buf.advantages[k] - adv_mean) * adv_scale) as f32;
@@ -441,8 +456,10 @@ impl PpoUpdater {
                     }
                     sh.grads.iter_mut().for_each(|g| *g = 0.0);
                     let n = sh.rows;
+                    let obs = &sh.obs[..n * od];
                     let batch = Batch {
-                        obs: &sh.obs[..n * od],
+                        obs,
+                        critic_obs: if cd == 0 { obs } else { &sh.critic_obs[..n * cd] },
                         actions: &sh.actions[..n * na],
                         old_log_probs: &sh.logp[..n],
                         advantages: &sh.adv[..n],
@@ -530,6 +547,7 @@ mod tests {
         adv: Vec<f64>,
         ret: Vec<f64>,
         vold: Vec<f64>,
+        critic_obs: Vec<f64>,
         n: usize,
     }
 
@@ -552,7 +570,17 @@ mod tests {
         let adv = (0..n).map(|_| rng.random_range(-2.0..2.0)).collect();
         let ret = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
         let vold = (0..n).map(|_| rng.random_range(-0.5..0.5)).collect();
+        // A privileged critic reads each observation row followed by its own extra values.
+        let extra = net.critic_input_dim() - od;
+        let critic_obs = obs
+            .chunks_exact(od)
+            .flat_map(|row| {
+                let tail: Vec<f64> = (0..extra).map(|_| rng.random_range(-1.0..1.0)).collect();
+                row.iter().copied().chain(tail).collect::<Vec<f64>>()
+            })
+            .collect();
         Data {
+            critic_obs,
             obs,
             act,
             logp,
@@ -566,6 +594,7 @@ mod tests {
     fn loss_only(net: &ActorCritic<f64>, d: &Data, hp: &LossParams) -> (f64, Vec<f64>, LossSums) {
         let batch = Batch {
             obs: &d.obs,
+            critic_obs: &d.critic_obs,
             actions: &d.act,
             old_log_probs: &d.logp,
             advantages: &d.adv,
@@ -580,13 +609,15 @@ mod tests {
     }
 
     /// Central differences of the full PPO loss with respect to every parameter of a small
-    /// actor-critic, in f64, for both logσ modes, both entropy formulas and value clipping.
+    /// actor-critic, in f64, for both logσ modes, both entropy formulas, value clipping and a
+    /// privileged critic (4 inputs beyond the observation).
     #[test]
     fn full_ppo_loss_gradient_matches_central_differences() {
-        for (log_std, entropy, value_clip) in [
-            (LogStdMode::StateDependent, EntropyFormula::Rlzoo, None),
-            (LogStdMode::StateIndependent, EntropyFormula::Exact, Some(0.1)),
-            (LogStdMode::StateDependent, EntropyFormula::Exact, Some(0.3)),
+        for (log_std, entropy, value_clip, critic_extra) in [
+            (LogStdMode::StateDependent, EntropyFormula::Rlzoo, None, 0),
+            (LogStdMode::StateIndependent, EntropyFormula::Exact, Some(0.1), 0),
+            (LogStdMode::StateDependent, EntropyFormula::Exact, Some(0.3), 0),
+            (LogStdMode::StateIndependent, EntropyFormula::Rlzoo, None, 4),
         ] {
             let spec = ActorCriticSpec {
                 obs_dim: 3,
@@ -595,6 +626,7 @@ mod tests {
                 activation: Activation::Tanh,
                 log_std,
                 log_std_init: -0.3,
+                critic_extra,
             };
             let mut net = ActorCritic::<f64>::new(&spec, &mut ChaCha8Rng::seed_from_u64(11)).unwrap();
             // Non-zero biases so every parameter matters.
@@ -629,7 +661,7 @@ mod tests {
                 let fd = (lp - lm) / (2.0 * h);
                 assert!(
                     (fd - gj).abs() < 1e-6 * (1.0 + fd.abs()),
-                    "{log_std:?}/{entropy:?}/{value_clip:?} param {j}: fd {fd} vs analytic {gj}"
+                    "{log_std:?}/{entropy:?}/{value_clip:?}/{critic_extra} param {j}: fd {fd} vs analytic {gj}"
                 );
             }
         }
@@ -645,6 +677,7 @@ mod tests {
             activation: Activation::Tanh,
             log_std: LogStdMode::StateDependent,
             log_std_init: 0.0,
+            critic_extra: 0,
         };
         let net = ActorCritic::<f64>::new(&spec, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
         let mut d = data(&net, 8, 3);

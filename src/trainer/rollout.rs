@@ -28,6 +28,12 @@ pub struct RolloutBuffer {
     pub action_dim: usize,
     /// Network inputs (normalised observations), `(T+1)·N × obs_dim`.
     pub obs: Vec<f32>,
+    /// Width of a privileged critic's input row (`obs_dim + critic_extra`), 0 when the critic
+    /// reads `obs` (the original).
+    pub critic_dim: usize,
+    /// A privileged critic's inputs (the normalised observation, then the normalised course
+    /// values), `(T+1)·N × critic_dim`; empty when `critic_dim = 0`.
+    pub critic_obs: Vec<f32>,
     /// Unsquashed Gaussian samples, `(T+1)·N × action_dim`.
     pub actions: Vec<f32>,
     /// `log π_old(u | s)`, `(T+1)·N`.
@@ -56,6 +62,8 @@ impl RolloutBuffer {
             obs_dim,
             action_dim,
             obs: vec![0.0; s1 * obs_dim],
+            critic_dim: 0,
+            critic_obs: Vec::new(),
             actions: vec![0.0; s1 * action_dim],
             log_probs: vec![0.0; s1],
             rewards: vec![0.0; s],
@@ -67,14 +75,33 @@ impl RolloutBuffer {
         }
     }
 
-    /// Store the acting results for the next slot.
-    pub fn push_act(&mut self, obs: &[f32], actions: &[f32], log_probs: &[f32]) {
+    /// The same buffer with room for a privileged critic's input rows of `critic_dim` values
+    /// (`obs_dim + critic_extra`; 0 keeps the critic on `obs`).
+    pub fn with_critic_inputs(mut self, critic_dim: usize) -> Self {
+        self.critic_dim = critic_dim;
+        self.critic_obs = vec![0.0; (self.steps + 1) * self.num_envs * critic_dim];
+        self
+    }
+
+    /// The critic's input rows and their width: `critic_obs` for a privileged critic, else `obs`.
+    pub fn critic_inputs(&self) -> (&[f32], usize) {
+        match self.critic_dim {
+            0 => (&self.obs, self.obs_dim),
+            d => (&self.critic_obs, d),
+        }
+    }
+
+    /// Store the acting results for the next slot; `critic` holds the slot's privileged critic
+    /// inputs (`N × critic_dim`, empty when `critic_dim = 0`).
+    pub fn push_act(&mut self, obs: &[f32], critic: &[f32], actions: &[f32], log_probs: &[f32]) {
         assert!(
             self.len <= self.steps,
             "rollout buffer full: update before acting again"
         );
         let (n, t) = (self.num_envs, self.len);
         self.obs[t * n * self.obs_dim..(t + 1) * n * self.obs_dim].copy_from_slice(obs);
+        let cd = self.critic_dim;
+        self.critic_obs[t * n * cd..(t + 1) * n * cd].copy_from_slice(critic);
         self.actions[t * n * self.action_dim..(t + 1) * n * self.action_dim].copy_from_slice(actions);
         self.log_probs[t * n..(t + 1) * n].copy_from_slice(log_probs);
         self.len += 1;
@@ -109,6 +136,8 @@ impl RolloutBuffer {
         let (n, t) = (self.num_envs, self.steps);
         let (od, na) = (self.obs_dim, self.action_dim);
         self.obs.copy_within(t * n * od..(t + 1) * n * od, 0);
+        let cd = self.critic_dim;
+        self.critic_obs.copy_within(t * n * cd..(t + 1) * n * cd, 0);
         self.actions.copy_within(t * n * na..(t + 1) * n * na, 0);
         self.log_probs.copy_within(t * n..(t + 1) * n, 0);
         self.len = 1;
@@ -174,7 +203,7 @@ mod tests {
         let mut b = RolloutBuffer::new(2, 1, 2, 1);
         for t in 0..3 {
             let v = t as f32;
-            b.push_act(&[v, v], &[v + 0.5], &[-v]);
+            b.push_act(&[v, v], &[], &[v + 0.5], &[-v]);
             if !b.is_full() {
                 b.push_outcome(&[t as f64], &[false]);
             }
@@ -188,5 +217,26 @@ mod tests {
         assert_eq!(b.last_actions(), &[2.5]);
         b.clear();
         assert_eq!(b.len, 0);
+    }
+
+    #[test]
+    fn critic_inputs_fill_and_carry_with_their_slot() {
+        let mut b = RolloutBuffer::new(2, 1, 1, 1).with_critic_inputs(3);
+        assert_eq!(b.critic_obs.len(), 3 * 3);
+        for t in 0..3 {
+            let v = t as f32;
+            b.push_act(&[v], &[v, 10.0 + v, 20.0 + v], &[0.0], &[0.0]);
+            if !b.is_full() {
+                b.push_outcome(&[0.0], &[false]);
+            }
+        }
+        assert_eq!(
+            b.critic_inputs(),
+            (&[0.0, 10.0, 20.0, 1.0, 11.0, 21.0, 2.0, 12.0, 22.0][..], 3)
+        );
+        b.carry_last();
+        assert_eq!(&b.critic_obs[..3], &[2.0, 12.0, 22.0]);
+        let plain = RolloutBuffer::new(2, 1, 2, 1);
+        assert_eq!(plain.critic_inputs(), (&[0.0f32; 6][..], 2));
     }
 }

@@ -690,6 +690,17 @@ fn init_from(
         (None, true) => observer.on_message("init_from has no observation statistics; starting them fresh"),
         (None, false) => {}
     }
+    match (ck.config.critic_extra(), cfg.critic_extra()) {
+        (0, e) if e > 0 => observer.on_message(&format!(
+            "warm start of a critic that saw only the observation: its first layer gets {e} zero columns \
+             for the course inputs (policy.critic_course = {}; docs/training.md, A critic that sees the course)",
+            cfg.policy.critic_course
+        )),
+        (a, b) if a == b && a > 0 => {
+            learner.critic_norm = ck.critic_norm()?.filter(|_| cfg.policy.obs_norm);
+        }
+        _ => {}
+    }
     let from = super::warm_start::trained_lookahead_targets(&ck.config)?;
     let to = EnvChoice::parse(&cfg.phase_config(0).env)?.lookahead_targets();
     if let Some(note) = super::warm_start::adapt_lookahead(learner, from, to)? {

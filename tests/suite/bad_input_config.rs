@@ -396,3 +396,22 @@ fn a_warm_start_to_three_targets_ahead_is_prepared_and_the_rest_refused() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `policy.critic_course`: out of range, and on an env without a course, refused naming the key.
+#[test]
+fn a_privileged_critic_out_of_range_or_without_a_course_is_refused() {
+    assert_mentions(
+        &err_of(parse("[env]\nenv = \"office\"\n[policy]\ncritic_course = 65\n")),
+        &["policy.critic_course", "65", "0..=64"],
+    );
+    assert_mentions(
+        &err_of(parse(
+            "[env]\nenv = \"point_mass\"\n[policy]\ncritic_course = 1\n",
+        )),
+        &["policy.critic_course", "point-mass env has none"],
+    );
+    // Off by default, and not written into a config that leaves it off.
+    let plain = parse("[env]\nenv = \"office\"\n").unwrap();
+    assert_eq!(plain.policy.critic_course, 0);
+    assert!(!plain.to_toml_string().unwrap().contains("critic_course"));
+}

@@ -199,3 +199,15 @@ fn invalid_construction_is_an_error() {
     let e = err(VecEnv::<Quadrotor>::new(&EnvConfig::vtol2d(), 2, 1, 1));
     assert!(e.contains("vtol2d"), "{e}");
 }
+
+/// Every env of a flight vector env reports its own course beyond the observation, in env order:
+/// on the office track after reset `w3 − w2 = (−8, −0.5, 0)` first and 8 targets left.
+#[test]
+fn a_flight_vec_env_reports_each_envs_course_ahead() {
+    let mut env = make_vec_env(&EnvConfig::default_for(flyonic::env::EnvKind::Office), 3, 5, 1).unwrap();
+    let mut obs = vec![0.0; 3 * env.obs_dim()];
+    env.reset_all(&mut obs);
+    let mut out = vec![f64::NAN; 3 * 4];
+    assert!(env.course_ahead(1, &mut out));
+    assert_eq!(out, [-8.0, -0.5, 0.0, 8.0].repeat(3));
+}

@@ -214,6 +214,7 @@ fn relu_network_with_clip_squash() {
         activation: Activation::Relu,
         log_std: LogStdMode::StateDependent,
         log_std_init: 0.0,
+        critic_extra: 0,
     };
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let net = ActorCritic::<f32>::new(&spec, &mut rng).unwrap();

@@ -29,6 +29,7 @@ fn spec(log_std: LogStdMode) -> ActorCriticSpec {
         activation: Activation::Tanh,
         log_std,
         log_std_init: -0.4,
+        critic_extra: 0,
     }
 }
 
@@ -187,6 +188,7 @@ fn library<T: Real>(
     let n = rows.len();
     let batch = Batch {
         obs: &obs,
+        critic_obs: &obs,
         actions: &act,
         old_log_probs: &logp,
         advantages: &adv,
@@ -339,7 +341,7 @@ fn ppo_update_with_shards_equals_the_unsharded_update() {
             let obs: Vec<f32> = (0..n * OBS).map(|_| rng.random_range(-1.0..1.0)).collect();
             let act: Vec<f32> = (0..n * ACT).map(|_| rng.random_range(-1.0..1.0)).collect();
             let logp: Vec<f32> = (0..n).map(|_| rng.random_range(-3.0..-1.0)).collect();
-            buf.push_act(&obs, &act, &logp);
+            buf.push_act(&obs, &[], &act, &logp);
             if t < p.rollout_steps {
                 let r: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
                 let done: Vec<bool> = (0..n).map(|_| rng.random_range(0.0..1.0) < 0.1).collect();

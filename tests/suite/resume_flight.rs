@@ -249,7 +249,24 @@ impl TrainObserver for Messages {
 
 #[test]
 fn interrupted_and_resumed_quadrotor3d_training_writes_identical_metrics() {
-    let a = dir("a");
+    interrupted_and_resumed_training_writes_identical_metrics(&tiny, "plain");
+}
+
+/// The same with a privileged critic (`policy.critic_course`, normalised course inputs): its
+/// statistics and the rollout's critic inputs are in the checkpoint, so the resume is exact too.
+#[test]
+fn interrupted_and_resumed_training_with_a_privileged_critic_writes_identical_metrics() {
+    let with_critic = |total| {
+        let mut c = tiny(total);
+        c.policy.critic_course = 2;
+        c.policy.obs_norm = true;
+        c
+    };
+    interrupted_and_resumed_training_writes_identical_metrics(&with_critic, "critic");
+}
+
+fn interrupted_and_resumed_training_writes_identical_metrics(tiny: &dyn Fn(u64) -> TrainConfig, tag: &str) {
+    let a = dir(&format!("{tag}-a"));
     let opts = |d: &Path, resume: bool| TrainOptions {
         out_dir: d.to_path_buf(),
         resume,
@@ -260,7 +277,7 @@ fn interrupted_and_resumed_quadrotor3d_training_writes_identical_metrics() {
 
     // Stop at 160: a multiple of eval.every (so both runs evaluate at the same steps) in the middle
     // of a rollout (updates at 33, 65, …, 161, so 31 steps of the next one are in the buffer).
-    let b = dir("b");
+    let b = dir(&format!("{tag}-b"));
     let s1 = train(&tiny(160), &opts(&b, false), &mut Messages::default()).unwrap();
     assert_eq!(s1.steps, 160);
     // Resume with `threads = 2` (allowed to change). make_vec_env caps the env threads at
