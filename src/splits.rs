@@ -103,7 +103,9 @@ impl Splits {
     /// A table for the terminal: one line per target (milliseconds, speed in m/s).
     pub fn table(&self, reference: Option<&Splits>) -> String {
         let ms = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{:.0}", v * 1e3));
-        let signed = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{:+.0}", v * 1e3));
+        // `+ 0.0` turns a rounded −0 into +0.
+        let signed =
+            |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{:+.0}", (v * 1e3).round() + 0.0));
         let speed = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.2}"));
         let mut s = String::from("target   t [ms]  segment [ms]  speed [m/s]");
         if reference.is_some() {
@@ -211,6 +213,13 @@ mod tests {
         assert_eq!(s.to_csv(None).lines().next(), Some("target,t,segment_t,speed"));
         let table = s.table(Some(&r));
         assert!(table.lines().nth(2).unwrap().contains("+500"), "{table}");
+        // Equal segments print +0.
+        assert!(table.lines().nth(3).unwrap().contains(" +0 "), "{table}");
+        assert!(!table.contains("-0"), "{table}");
+        // A loss that rounds to zero from below prints +0 too.
+        let a = Splits::from_samples("a", &[0.0, 0.525], &[1, 2], None).unwrap();
+        let b = Splits::from_samples("b", &[0.0, 0.5250001], &[1, 2], None).unwrap();
+        assert!(!a.table(Some(&b)).contains("-0"), "{}", a.table(Some(&b)));
     }
 
     #[test]
