@@ -147,3 +147,26 @@ def test_bad_configs_and_runs(tmp_path):
         flyonic.train(TOY, out=tmp_path / "done", steps=64)
     with pytest.raises(TypeError, match="dict, TOML text or a path"):
         flyonic.train(3.5, out=tmp_path / "x")
+
+
+def test_a_privileged_critic_trains_and_leaves_the_policy_as_it_was(tmp_path):
+    # policy.critic_course: the critic also reads the course in training; the saved policy acts on
+    # the env's own 21 observations, as without it.
+    cfg = {
+        "seed": 2,
+        "threads": 1,
+        "env": {"env": "office"},
+        "policy": {"hidden": [16, 16], "critic_course": 2, "obs_norm": True},
+        "ppo": {"num_envs": 4, "rollout_steps": 32},
+        "train": {"total_steps": 96},
+        "eval": {"every": 96, "episodes": 2},
+    }
+    s = flyonic.train(cfg, out=tmp_path / "run")
+    assert s["steps"] == 96 and s["updates"] == 2
+    p = flyonic.Policy.load(s["checkpoint"])
+    assert p.obs_dim == 21 and p.config["policy"]["critic_course"] == 2
+    env = flyonic.make("office")
+    obs, _ = env.reset(seed=1)
+    assert p.act(obs, deterministic=True).shape == (4,)
+    with pytest.raises(ValueError, match=r"policy.critic_course.*point-mass"):
+        flyonic.train({"env": {"env": "point_mass"}, "policy": {"critic_course": 1}}, out=tmp_path / "x")
