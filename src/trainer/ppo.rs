@@ -356,7 +356,7 @@ impl PpoUpdater {
     /// `V(s)` for every slot of the buffer (step 1).
     pub fn compute_values(&mut self, net: &ActorCritic<f32>, buffer: &mut RolloutBuffer) {
         let rows = buffer.len * buffer.num_envs;
-        // The fields directly (not `critic_inputs()`), so that `values` can be borrowed mutably.
+        // The critic's input rows: a privileged critic's own, else the observations.
         let (obs, od) = match buffer.critic_dim {
             0 => (&buffer.obs, buffer.obs_dim),
             d => (&buffer.critic_obs, d),

@@ -83,14 +83,6 @@ impl RolloutBuffer {
         self
     }
 
-    /// The critic's input rows and their width: `critic_obs` for a privileged critic, else `obs`.
-    pub fn critic_inputs(&self) -> (&[f32], usize) {
-        match self.critic_dim {
-            0 => (&self.obs, self.obs_dim),
-            d => (&self.critic_obs, d),
-        }
-    }
-
     /// Store the acting results for the next slot; `critic` holds the slot's privileged critic
     /// inputs (`N × critic_dim`, empty when `critic_dim = 0`).
     pub fn push_act(&mut self, obs: &[f32], critic: &[f32], actions: &[f32], log_probs: &[f32]) {
@@ -231,12 +223,12 @@ mod tests {
             }
         }
         assert_eq!(
-            b.critic_inputs(),
-            (&[0.0, 10.0, 20.0, 1.0, 11.0, 21.0, 2.0, 12.0, 22.0][..], 3)
+            b.critic_obs,
+            vec![0.0, 10.0, 20.0, 1.0, 11.0, 21.0, 2.0, 12.0, 22.0]
         );
         b.carry_last();
         assert_eq!(&b.critic_obs[..3], &[2.0, 12.0, 22.0]);
         let plain = RolloutBuffer::new(2, 1, 2, 1);
-        assert_eq!(plain.critic_inputs(), (&[0.0f32; 6][..], 2));
+        assert_eq!((plain.critic_dim, plain.critic_obs.len()), (0, 0));
     }
 }
