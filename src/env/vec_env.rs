@@ -161,6 +161,17 @@ fn slots_mut<'a, 'g, V: Vehicle>(
         .chain(chunks.iter_mut().flat_map(|c| c.envs.slots.iter_mut()))
 }
 
+/// Every env in index order, as [`slots_mut`] but shared.
+fn slots<'a, 'g, V: Vehicle>(
+    local: &'a Envs<V>,
+    chunks: &'a [MutexGuard<'g, Chunk<V>>],
+) -> impl Iterator<Item = &'a Slot<V>> + use<'a, 'g, V> {
+    local
+        .slots
+        .iter()
+        .chain(chunks.iter().flat_map(|c| c.envs.slots.iter()))
+}
+
 fn reset_slot<V: Vehicle>(slot: &mut Slot<V>) -> &[f64] {
     // The config was validated and a first reset succeeded at construction; a generator then
     // draws a zero-length segment with probability 0 (16 redraws are tried).
@@ -608,8 +619,6 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
         out.append(&mut self.finished);
     }
 
-    /// Every env's RNG stream and episode in progress, in env order (independent of the thread
-    /// count). Summaries not yet drained are not part of it.
     fn course_ahead(&self, m: usize, out: &mut [f64]) -> bool {
         let w = 3 * m + 1;
         assert_eq!(
@@ -618,24 +627,17 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
             "course_ahead: out must hold num_envs × (3m + 1) values"
         );
         let chunks = lock_chunks(&self.workers);
-        let slots = self
-            .local
-            .slots
-            .iter()
-            .chain(chunks.iter().flat_map(|c| c.envs.slots.iter()));
-        for (s, o) in slots.zip(out.chunks_exact_mut(w)) {
+        for (s, o) in slots(&self.local, &chunks).zip(out.chunks_exact_mut(w)) {
             s.env.course().course_ahead(m, o);
         }
         true
     }
 
+    /// Every env's RNG stream and episode in progress, in env order (independent of the thread
+    /// count). Summaries not yet drained are not part of it.
     fn save_state(&self) -> Option<serde_json::Value> {
         let chunks = lock_chunks(&self.workers);
-        let envs = self
-            .local
-            .slots
-            .iter()
-            .chain(chunks.iter().flat_map(|c| c.envs.slots.iter()))
+        let envs = slots(&self.local, &chunks)
             .map(|s| SavedSlot {
                 rng: s.rng.clone(),
                 episode: s.env.save_episode(),

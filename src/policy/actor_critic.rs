@@ -56,21 +56,24 @@ pub struct ActorCriticSpec {
 impl ActorCriticSpec {
     /// Number of parameters of both networks, computed from the sizes alone (nothing allocated):
     /// `Σ (in + 1)·out` over the actor's layers (its head has `2·n_a` outputs when logσ is
-    /// state-dependent, else `n_a` plus the free `n_a`-vector) and the critic's (head 1).
-    pub fn param_count(&self) -> u64 {
+    /// state-dependent, else `n_a` plus the free `n_a`-vector) and the critic's (input
+    /// `obs_dim + critic_extra`, head 1); `None` if the count overflows (sizes from a damaged file).
+    pub fn param_count(&self) -> Option<u64> {
         let na = self.action_dim as u64;
-        let dense = |inputs: usize, head: u64| {
-            let mut widths = vec![inputs as u64];
+        let dense = |inputs: u64, head: u64| {
+            let mut widths = vec![inputs];
             widths.extend(self.hidden.iter().map(|&w| w as u64));
             widths.push(head);
-            widths.windows(2).map(|w| (w[0] + 1) * w[1]).sum::<u64>()
+            widths.windows(2).try_fold(0u64, |acc, w| {
+                acc.checked_add(w[0].checked_add(1)?.checked_mul(w[1])?)
+            })
         };
-        let od = self.obs_dim;
+        let od = self.obs_dim as u64;
         let actor = match self.log_std {
-            LogStdMode::StateDependent => dense(od, 2 * na),
-            LogStdMode::StateIndependent => dense(od, na) + na,
+            LogStdMode::StateDependent => dense(od, na.checked_mul(2)?)?,
+            LogStdMode::StateIndependent => dense(od, na)?.checked_add(na)?,
         };
-        actor + dense(od + self.critic_extra, 1)
+        actor.checked_add(dense(od.checked_add(self.critic_extra as u64)?, 1)?)
     }
 }
 
@@ -340,15 +343,15 @@ mod tests {
         // critic: 5632 + 65792 + 257 = 71681.
         let ac = ActorCritic::<f32>::new(&spec_3d(), &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
         assert_eq!(ac.num_params(), 73_480 + 71_681);
-        assert_eq!(spec_3d().param_count(), 73_480 + 71_681);
+        assert_eq!(spec_3d().param_count(), Some(73_480 + 71_681));
         // State-independent logσ: the head loses 256·4 + 4 = 1028 and gains the free 4-vector.
         let free = ActorCriticSpec {
             log_std: LogStdMode::StateIndependent,
             ..spec_3d()
         };
-        assert_eq!(free.param_count(), 73_480 - 1028 + 4 + 71_681);
+        assert_eq!(free.param_count(), Some(73_480 - 1028 + 4 + 71_681));
         let net = ActorCritic::<f32>::new(&free, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
-        assert_eq!(net.num_params() as u64, free.param_count());
+        assert_eq!(Some(net.num_params() as u64), free.param_count());
         let names: Vec<_> = ac
             .tensors()
             .iter()

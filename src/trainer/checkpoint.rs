@@ -34,7 +34,7 @@
 
 use super::config::{PolicyConfig, TrainConfig};
 use super::learner::Learner;
-use crate::policy::{ActorCritic, ActorCriticSpec, Adam, LogStdMode, Policy, RunningMeanStd, TensorInfo};
+use crate::policy::{ActorCritic, Adam, Policy, RunningMeanStd, TensorInfo};
 use crate::{Error, Result};
 use rand_chacha::ChaCha8Rng;
 use safetensors::{Dtype, SafeTensors};
@@ -733,7 +733,7 @@ impl Checkpoint {
             .filter(|(n, t)| t.dtype() == Dtype::F32 && (n.starts_with("actor.") || n.starts_with("critic.")))
             .map(|(_, t)| t.shape().iter().product::<usize>())
             .sum();
-        match declared_params(&spec) {
+        match spec.param_count().and_then(|n| usize::try_from(n).ok()) {
             Some(n) if n <= stored => {}
             declared => {
                 return Err(self.err(format!(
@@ -797,30 +797,6 @@ impl Checkpoint {
         b.len = len;
         self.read_f64("env.obs", n * od)
     }
-}
-
-/// Parameters of the networks `spec` describes (the layout of [`ActorCritic`]: actor
-/// `obs → hidden… → head` with a head of `2·actions` (state-dependent logσ) or `actions` plus a
-/// free `actions`-vector, critic `obs (+ critic_extra) → hidden… → 1`; every layer `in·out + out`),
-/// or `None` if the count overflows.
-fn declared_params(spec: &ActorCriticSpec) -> Option<usize> {
-    let na = spec.action_dim;
-    let (head, free) = match spec.log_std {
-        LogStdMode::StateDependent => (na.checked_mul(2)?, 0),
-        LogStdMode::StateIndependent => (na, na),
-    };
-    let mlp = |inputs: usize, out: usize| {
-        let mut sizes = vec![inputs];
-        sizes.extend(&spec.hidden);
-        sizes.push(out);
-        sizes.windows(2).try_fold(0usize, |acc, w| {
-            acc.checked_add(w[0].checked_mul(w[1])?.checked_add(w[1])?)
-        })
-    };
-    let critic_in = spec.obs_dim.checked_add(spec.critic_extra)?;
-    mlp(spec.obs_dim, head)?
-        .checked_add(free)?
-        .checked_add(mlp(critic_in, 1)?)
 }
 
 /// A trained policy with what it was trained for (for `flyonic eval` and `flyonic fly`).
@@ -1209,10 +1185,10 @@ mod tests {
         // 2 → 32 → 32 → (μ, logσ) 2 and → 1: (2·32 + 32) + (32·32 + 32) + (32·2 + 2) for the actor,
         // (2·32 + 32) + (32·32 + 32) + (32 + 1) for the critic.
         let spec = toy().network_spec(2, 1);
-        assert_eq!(declared_params(&spec), Some(96 + 1056 + 66 + 96 + 1056 + 33));
+        assert_eq!(spec.param_count(), Some(96 + 1056 + 66 + 96 + 1056 + 33));
         assert_eq!(
-            declared_params(&spec),
-            Some(ActorCritic::<f32>::zeros(&spec).unwrap().num_params())
+            spec.param_count(),
+            Some(ActorCritic::<f32>::zeros(&spec).unwrap().num_params() as u64)
         );
     }
 }

@@ -589,7 +589,8 @@ impl TrainConfig {
     /// The memory this config needs with an environment of these sizes (see [`MemoryEstimate`]).
     pub fn memory_estimate(&self, obs_dim: usize, action_dim: usize) -> MemoryEstimate {
         let spec = self.network_spec(obs_dim, action_dim);
-        let params = spec.param_count();
+        // An overflowing count is larger than any limit: refused by check_memory.
+        let params = spec.param_count().unwrap_or(u64::MAX);
         let o = &self.ppo;
         let (od, na) = (obs_dim as f64, action_dim as f64);
         let (n, t) = (o.num_envs as f64, o.rollout_steps as f64);
