@@ -23,9 +23,10 @@ Examples:
 Metrics (docs/training.md): success rate (every waypoint reached in order), average velocity of the
 successful flights (path length / completion time), average and best completion time of the
 successful flights, mean episode return, and the optimality gap: each success's completion time
-over the point-mass lower bound of its course (`flyonic plan`, docs/planning.md; a few ms per
-course), mean and min. Without a success the velocity and times are NaN (null
-in --json). The policy samples its actions, as in the original, unless --deterministic.")]
+over the point-mass lower bound of its course (`flyonic plan`, docs/planning.md; about 6 ms
+for a 3-target course, 0.2–0.7 s for a 9-target one), mean and min. Without a success the
+velocity and times are NaN (null in --json). The policy samples its actions, as in the original,
+unless --deterministic.")]
 pub struct EvalArgs {
     /// A checkpoint written by `flyonic train` (it records the env and config it was trained for).
     #[arg(value_name = "POLICY", required_unless_present = "controller")]

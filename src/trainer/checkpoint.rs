@@ -574,29 +574,70 @@ impl Checkpoint {
                 net.action_dim()
             )));
         }
-        for t in net.tensors().to_vec() {
-            let v = self.read_param(&t.name, &t, net).map_err(|e| {
-                Error::Other(format!(
-                    "{e} (checkpoint network: hidden {:?}, {:?})",
-                    self.config.policy.hidden, self.config.policy.log_std
-                ))
-            })?;
+        let own = self.own_tensors(net)?;
+        for (t, o) in net.tensors().to_vec().iter().zip(&own) {
+            let fresh = net.params[t.offset..t.offset + t.len()].to_vec();
+            let v = self
+                .read_param(&t.name, &o.shape, t, net, Some(&fresh))
+                .map_err(|e| {
+                    Error::Other(format!(
+                        "{e} (checkpoint network: hidden {:?}, {:?})",
+                        self.config.policy.hidden, self.config.policy.log_std
+                    ))
+                })?;
             net.params[t.offset..t.offset + t.len()].copy_from_slice(&v);
         }
         Ok(())
     }
 
-    /// The stored tensor `name` (a weight or one of its ADAM moments) for the place `t` of `net`.
-    /// The critic's first layer of a checkpoint without a privileged critic, loaded into one with
-    /// `policy.critic_course ≥ 1`, is widened by zero columns for the course inputs (docs/training.md,
-    /// A critic that sees the course): the widened critic computes what the stored one did.
-    fn read_param(&self, name: &str, t: &TensorInfo, net: &ActorCritic<f32>) -> Result<Vec<f32>> {
+    /// The checkpoint's own tensors, in the order and with the names of `net`'s, with the widths
+    /// the checkpoint was trained with (`policy.hidden`, `policy.critic_course`). A network with
+    /// the same number of hidden layers, each at least as wide, can hold them (docs/training.md,
+    /// Wider layers on a warm start); any other is refused, naming `policy.hidden`.
+    fn own_tensors(&self, net: &ActorCritic<f32>) -> Result<Vec<TensorInfo>> {
+        let (old, new) = (&self.config.policy.hidden, &net.spec().hidden);
+        if old == new {
+            // Only the critic's first layer may differ (a course added): `read_param` handles it.
+            let mut own = net.tensors().to_vec();
+            let first = net.critic().layers()[0].weight;
+            if let Some(t) = own.iter_mut().find(|t| t.offset == first) {
+                t.shape[1] = self.meta.obs_dim + self.config.critic_extra();
+            }
+            return Ok(own);
+        }
+        if old.len() != new.len() || old.iter().zip(new).any(|(o, n)| o > n) {
+            return Err(Error::invalid(
+                "policy.hidden",
+                format!("{new:?}"),
+                format!(
+                    "the checkpoint {} was trained with policy.hidden = {old:?}; a warm start can keep \
+                     the widths or widen layers (the same number of layers, each at least as wide)",
+                    self.path.display()
+                ),
+            ));
+        }
+        let spec = self.config.network_spec(self.meta.obs_dim, self.meta.action_dim);
+        Ok(ActorCritic::<f32>::zeros(&spec)?.tensors().to_vec())
+    }
+
+    /// The stored tensor `name` (a weight or one of its ADAM moments) of shape `stored_shape`, for
+    /// the place `t` of `net`. When the place is larger (docs/training.md, Wider layers on a warm
+    /// start; A critic that sees the course) the stored `[r₀, c₀]` tensor fills its top-left;
+    /// in the stored rows the new columns, which read the new units of the layer before or a
+    /// privileged critic's course inputs, are 0, so every stored unit and both outputs compute
+    /// what they did; the new rows (new units) take `fresh`, the network's own initial values, for
+    /// a weight and 0 for an ADAM moment (`fresh = None`).
+    fn read_param(
+        &self,
+        name: &str,
+        stored_shape: &[usize],
+        t: &TensorInfo,
+        net: &ActorCritic<f32>,
+        fresh: Option<&[f32]>,
+    ) -> Result<Vec<f32>> {
         let first = &net.critic().layers()[0];
         let (have, want) = (self.config.critic_extra(), net.spec().critic_extra);
-        if t.offset != first.weight || have == want {
-            return self.read_f32(name, &t.shape);
-        }
-        if have != 0 {
+        if t.offset == first.weight && have != want && have != 0 {
             return Err(Error::invalid(
                 "policy.critic_course",
                 self.config.policy.critic_course,
@@ -608,11 +649,23 @@ impl Checkpoint {
                 ),
             ));
         }
-        let (rows, od, cols) = (first.out_dim, net.obs_dim(), first.in_dim);
-        let stored = self.read_f32(name, &[rows, od])?;
-        let mut v = vec![0.0; rows * cols];
-        for (dst, src) in v.chunks_exact_mut(cols).zip(stored.chunks_exact(od)) {
-            dst[..od].copy_from_slice(src);
+        if stored_shape == t.shape.as_slice() {
+            return self.read_f32(name, &t.shape);
+        }
+        let stored = self.read_f32(name, stored_shape)?;
+        let (rows, cols) = (t.shape[0], t.shape.get(1).copied().unwrap_or(1));
+        let (rows0, cols0) = (stored_shape[0], stored_shape.get(1).copied().unwrap_or(1));
+        let mut v = match fresh {
+            Some(f) => f.to_vec(),
+            None => vec![0.0; rows * cols],
+        };
+        for (dst, src) in v
+            .chunks_exact_mut(cols)
+            .zip(stored.chunks_exact(cols0))
+            .take(rows0)
+        {
+            dst[..cols0].copy_from_slice(src);
+            dst[cols0..].fill(0.0);
         }
         Ok(v)
     }
@@ -658,15 +711,18 @@ impl Checkpoint {
                 "optimizer state `{field}` = {value} is out of range ({allowed}); the checkpoint is corrupt"
             )));
         }
-        for t in net.tensors() {
+        let own = self.own_tensors(net)?;
+        for (t, o) in net.tensors().iter().zip(&own) {
             let r = t.offset..t.offset + t.len();
             adam.m[r.clone()].copy_from_slice(&self.read_param(
                 &format!("optimizer.exp_avg.{}", t.name),
+                &o.shape,
                 t,
                 net,
+                None,
             )?);
             let name = format!("optimizer.exp_avg_sq.{}", t.name);
-            let v = self.read_param(&name, t, net)?;
+            let v = self.read_param(&name, &o.shape, t, net, None)?;
             if let Some(i) = v.iter().position(|&x| x < 0.0) {
                 return Err(self.err(format!(
                     "tensor `{name}` holds a negative second moment ({}) at index {i}; the checkpoint is corrupt",
@@ -843,8 +899,13 @@ mod tests {
     /// A small office learner (`critic_course` segments for its critic), its ADAM moments made
     /// non-zero, saved at `tmp(name)`.
     fn office_saved(name: &str, critic_course: usize) -> (Learner, PathBuf) {
+        office_saved_with(name, critic_course, &[6, 5])
+    }
+
+    /// [`office_saved`] with the hidden widths `hidden`.
+    fn office_saved_with(name: &str, critic_course: usize, hidden: &[usize]) -> (Learner, PathBuf) {
         let text = format!(
-            "[env]\nenv = \"office\"\n[policy]\nhidden = [6, 5]\nobs_norm = true\ncritic_course = {critic_course}\n\
+            "[env]\nenv = \"office\"\n[policy]\nhidden = {hidden:?}\nobs_norm = true\ncritic_course = {critic_course}\n\
              [ppo]\nnum_envs = 2\nrollout_steps = 8\n"
         );
         let cfg = TrainConfig::from_toml_str(&text, Path::new("t.toml")).unwrap();
@@ -904,6 +965,63 @@ mod tests {
         }
     }
 
+    /// Hidden widths [6, 5] loaded into [9, 7], with a course added to the critic too: every
+    /// stored entry is copied, the new columns of stored rows and every new ADAM moment are 0, the
+    /// new rows keep the network's fresh values, and both networks compute what the stored ones
+    /// did. Fewer layers, or a narrower one, are refused naming `policy.hidden`.
+    #[test]
+    fn a_warm_start_widens_hidden_layers_and_keeps_the_function() {
+        use crate::policy::MlpWorkspace;
+        let (small, p) = office_saved("hidden-small", 0);
+        let (mut wide, _) = office_saved_with("hidden-wide", 2, &[9, 7]);
+        let fresh = wide.net.params.clone();
+        let ck = Checkpoint::read(&p).unwrap();
+        ck.load_weights(&mut wide.net).unwrap();
+        ck.load_adam(&wide.net, &mut wide.adam).unwrap();
+        for t in wide.net.tensors() {
+            let s = small.net.tensors().iter().find(|s| s.name == t.name).unwrap();
+            let (r, c) = (t.shape[0], t.shape.get(1).copied().unwrap_or(1));
+            let (r0, c0) = (s.shape[0], s.shape.get(1).copied().unwrap_or(1));
+            for i in 0..r {
+                for j in 0..c {
+                    let k = t.offset + i * c + j;
+                    let stored = (i < r0 && j < c0).then(|| s.offset + i * c0 + j);
+                    let want = match stored {
+                        Some(k0) => (small.net.params[k0], small.adam.m[k0], small.adam.v[k0]),
+                        None if i < r0 => (0.0, 0.0, 0.0),
+                        None => (fresh[k], 0.0, 0.0),
+                    };
+                    let got = (wide.net.params[k], wide.adam.m[k], wide.adam.v[k]);
+                    assert_eq!(got, want, "{} [{i}, {j}]", t.name);
+                }
+            }
+        }
+        // A new row of a hidden layer keeps its fresh (non-zero) weights.
+        let l1 = &wide.net.actor().layers()[1];
+        assert!(fresh[l1.weight + 6 * 9..l1.weight + 7 * 9]
+            .iter()
+            .any(|&x| x != 0.0));
+        let obs: Vec<f32> = (0..21).map(|i| (i as f32 * 0.37).sin()).collect();
+        let mut with_course = obs.clone();
+        with_course.extend((0..7).map(|i| 3.0 - i as f32));
+        for (a, b, xa, xb, n) in [
+            (small.net.actor(), wide.net.actor(), &obs, &obs, 4),
+            (small.net.critic(), wide.net.critic(), &obs, &with_course, 1),
+        ] {
+            let (mut wa, mut wb) = (MlpWorkspace::new(a, 1), MlpWorkspace::new(b, 1));
+            a.forward(&small.net.params, xa, 1, &mut wa);
+            b.forward(&wide.net.params, xb, 1, &mut wb);
+            for (u, v) in wa.output(1)[..n].iter().zip(&wb.output(1)[..n]) {
+                approx::assert_relative_eq!(*u, *v, max_relative = 1e-5);
+            }
+        }
+        for hidden in [&[9][..], &[4, 7], &[9, 7, 5]] {
+            let (mut other, _) = office_saved_with(&format!("hidden-to-{}", hidden.len()), 0, hidden);
+            let e = ck.load_weights(&mut other.net).unwrap_err().to_string();
+            assert!(e.contains("policy.hidden") && e.contains("[6, 5]"), "{e}");
+        }
+    }
+
     /// The toy config, a fresh learner for it, and its checkpoint saved at `tmp(name)`.
     fn saved(name: &str) -> (TrainConfig, Learner, PathBuf) {
         let cfg = toy();
@@ -958,7 +1076,7 @@ mod tests {
         let mut net = ActorCritic::<f32>::zeros(&other.network_spec(2, 1)).unwrap();
         let e = c.load_weights(&mut net).unwrap_err().to_string();
         assert!(
-            e.contains("actor.trunk.0.weight") && e.contains("[32, 2]") && e.contains("[16, 2]"),
+            e.contains("policy.hidden") && e.contains("[16, 16]") && e.contains("[32, 32]"),
             "{e}"
         );
         // Other env sizes, straight into `load_weights`: the message names the checkpoint's env

@@ -701,6 +701,13 @@ fn init_from(
         }
         _ => {}
     }
+    if ck.config.policy.hidden != cfg.policy.hidden {
+        observer.on_message(&format!(
+            "warm start into wider hidden layers {:?} → {:?}: the new units' outgoing weights are 0, so \
+             the network computes what the stored one did (docs/training.md, Wider layers on a warm start)",
+            ck.config.policy.hidden, cfg.policy.hidden
+        ));
+    }
     let from = super::warm_start::trained_lookahead_targets(&ck.config)?;
     let to = EnvChoice::parse(&cfg.phase_config(0).env)?.lookahead_targets();
     if let Some(note) = super::warm_start::adapt_lookahead(learner, from, to)? {
@@ -1152,7 +1159,7 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("ppo.lr"), "{e}");
-        // Warm start from a checkpoint of other network sizes is refused, naming the tensor.
+        // Warm start into fewer hidden layers is refused, naming the key and both widths.
         let mut warm = cfg.clone();
         warm.policy.hidden = vec![8];
         warm.train.init_from = Some(d.join("checkpoint.safetensors"));
@@ -1166,7 +1173,10 @@ mod tests {
         )
         .unwrap_err()
         .to_string();
-        assert!(e.contains("actor.trunk.0.weight"), "{e}");
+        assert!(
+            e.contains("policy.hidden") && e.contains("[8]") && e.contains("[32, 32]"),
+            "{e}"
+        );
     }
 
     /// Curriculum warm start: weights and ADAM moments come from the checkpoint, the step count
@@ -1214,6 +1224,42 @@ mod tests {
             .to_string();
         assert!(e.contains("policy.activation"), "{e}");
         assert_eq!(r.net.params, before);
+    }
+
+    /// A warm start into wider layers says so and trains the new units: after a few updates the
+    /// outputs read them (the new columns of `actor.mu.weight` are no longer 0).
+    #[test]
+    fn a_widened_warm_start_trains_the_new_units() {
+        let cfg = toy(200);
+        let d = dir("narrow");
+        train(&cfg, &fresh_opts(&d), &mut Silent).unwrap();
+        let mut wide = cfg.clone();
+        wide.policy.hidden = vec![40, 36];
+        wide.train.init_from = Some(d.join("checkpoint.safetensors"));
+        let d2 = dir("wide");
+        let mut log = Script::default();
+        train(&wide, &fresh_opts(&d2), &mut log).unwrap();
+        assert!(
+            log.messages
+                .iter()
+                .any(|m| m.contains("wider hidden layers [32, 32] → [40, 36]")),
+            "{:?}",
+            log.messages
+        );
+        let net = Checkpoint::read(&d2.join("checkpoint.safetensors"))
+            .unwrap()
+            .policy()
+            .unwrap()
+            .net;
+        let mu = net
+            .tensors()
+            .iter()
+            .find(|t| t.name == "actor.mu.weight")
+            .unwrap();
+        assert_eq!(mu.shape, [1, 36]);
+        assert!(net.params[mu.offset + 32..mu.offset + 36]
+            .iter()
+            .all(|&w| w != 0.0));
     }
 
     fn resume_opts(d: &Path) -> TrainOptions {
