@@ -38,7 +38,7 @@ fn every_ablation_config_parses_and_validates() {
         n += 1;
     }
     assert_eq!(
-        n, 21,
-        "the twenty-one ablations of results/min_time_ablations/README.md"
+        n, 25,
+        "the twenty-five ablations of results/min_time_ablations/README.md"
     );
 }
