@@ -24,7 +24,7 @@ Metrics (docs/training.md): success rate (every waypoint reached in order), aver
 successful flights (path length / completion time), average and best completion time of the
 successful flights, mean episode return, and the optimality gap: each success's completion time
 over the point-mass lower bound of its course (`flyonic plan`, docs/planning.md; about 6 ms
-for a 3-target course, 0.2–0.7 s for a 9-target one), mean and min. Without a success the
+for a 3-target course, 0.2–0.7 s for a 9-target one, on every core), mean and min. Without a success the
 velocity and times are NaN (null in --json). The policy samples its actions, as in the original,
 unless --deterministic.")]
 pub struct EvalArgs {
@@ -200,7 +200,14 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         &mut rng,
     )?;
     let m = EvalMetrics::from_episodes(&eps);
-    let gap = flyonic::trainer::evaluate::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
+    let gap = flyonic::trainer::evaluate::optimality_gap(
+        &choice,
+        given.as_deref(),
+        n,
+        seed,
+        &eps,
+        super::planner_threads(),
+    )?;
     if args.json {
         let mut o = serde_json::json!({
             "episodes": m.episodes,

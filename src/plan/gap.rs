@@ -56,8 +56,14 @@ fn path_length(points: &[Vec3]) -> f64 {
 /// Plan the course of every successful episode (`courses[k]` is the course of `episodes[k]`; equal
 /// courses are planned once) on the env's own step and divide its completion time by the bound.
 /// A course whose path length differs from the episode's is refused (the courses were not the
-/// flown ones).
-pub fn gaps(cfg: &EnvConfig, courses: &[Vec<Vec3>], episodes: &[EpisodeSummary]) -> Result<Gaps> {
+/// flown ones). The distinct courses are planned on up to `threads` threads (each plan is
+/// independent and deterministic, so the result does not depend on `threads`).
+pub fn gaps(
+    cfg: &EnvConfig,
+    courses: &[Vec<Vec3>],
+    episodes: &[EpisodeSummary],
+    threads: usize,
+) -> Result<Gaps> {
     if courses.len() != episodes.len() {
         return Err(Error::Other(format!(
             "{} courses for {} episodes: the optimality gap needs the course of every episode",
@@ -65,13 +71,9 @@ pub fn gaps(cfg: &EnvConfig, courses: &[Vec<Vec3>], episodes: &[EpisodeSummary])
             episodes.len()
         )));
     }
-    let pm = PointMass::for_env(cfg)?;
-    let opts = SearchOptions::default();
-    let mut planned: Vec<(&[Vec3], f64)> = Vec::new();
-    let (mut bounds, mut gaps) = (
-        Vec::with_capacity(episodes.len()),
-        Vec::with_capacity(episodes.len()),
-    );
+    // Which distinct course each success flew, in order of first appearance.
+    let mut distinct: Vec<&[Vec3]> = Vec::new();
+    let mut which = Vec::with_capacity(episodes.len());
     for (k, (course, e)) in courses.iter().zip(episodes).enumerate() {
         let len = path_length(course);
         if (len - e.path_length).abs() > 1e-9 * len.max(1.0) {
@@ -81,22 +83,23 @@ pub fn gaps(cfg: &EnvConfig, courses: &[Vec<Vec3>], episodes: &[EpisodeSummary])
                 e.path_length
             )));
         }
-        if !e.success {
-            bounds.push(None);
-            gaps.push(None);
-            continue;
-        }
-        let bound = match planned.iter().find(|(c, _)| *c == course.as_slice()) {
-            Some((_, b)) => *b,
-            None => {
-                let b = plan(&CourseProblem::for_course(cfg, course, 1)?, &pm, &opts)?.time;
-                planned.push((course, b));
-                b
-            }
-        };
-        bounds.push(Some(bound));
-        gaps.push(Some(e.t_end / bound));
+        which.push(e.success.then(|| {
+            distinct
+                .iter()
+                .position(|c| *c == course.as_slice())
+                .unwrap_or_else(|| {
+                    distinct.push(course);
+                    distinct.len() - 1
+                })
+        }));
     }
+    let planned = plan_all(cfg, &distinct, threads)?;
+    let bounds: Vec<Option<f64>> = which.iter().map(|w| w.map(|i| planned[i])).collect();
+    let gaps: Vec<Option<f64>> = bounds
+        .iter()
+        .zip(episodes)
+        .map(|(b, e)| b.map(|b| e.t_end / b))
+        .collect();
     let g: Vec<f64> = gaps.iter().flatten().copied().collect();
     Ok(Gaps {
         mean: if g.is_empty() {
@@ -107,13 +110,80 @@ pub fn gaps(cfg: &EnvConfig, courses: &[Vec<Vec3>], episodes: &[EpisodeSummary])
         min: g.iter().copied().reduce(f64::min).unwrap_or(f64::NAN),
         bounds,
         gaps,
-        planned: planned.len(),
+        planned: distinct.len(),
     })
+}
+
+/// The bound of each course, planned on up to `threads` threads (thread w plans courses w,
+/// w + T, …); the error of the first course in order that fails.
+fn plan_all(cfg: &EnvConfig, courses: &[&[Vec3]], threads: usize) -> Result<Vec<f64>> {
+    let pm = PointMass::for_env(cfg)?;
+    let opts = SearchOptions::default();
+    let one =
+        |c: &[Vec3]| -> Result<f64> { Ok(plan(&CourseProblem::for_course(cfg, c, 1)?, &pm, &opts)?.time) };
+    let t = threads.clamp(1, courses.len().max(1));
+    if t == 1 {
+        return courses.iter().map(|c| one(c)).collect();
+    }
+    let mut out: Vec<Option<Result<f64>>> = (0..courses.len()).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..t)
+            .map(|w| {
+                let one = &one;
+                scope.spawn(move || {
+                    (w..courses.len())
+                        .step_by(t)
+                        .map(|i| (i, one(courses[i])))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in workers {
+            // A worker that panicked leaves its courses at `None`: reported as errors below.
+            if let Ok(done) = h.join() {
+                done.into_iter().for_each(|(i, r)| out[i] = Some(r));
+            }
+        }
+    });
+    out.into_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            r.unwrap_or_else(|| Err(Error::Other(format!("planning course {i} stopped unexpectedly"))))
+        })
+        .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The bounds do not depend on the number of planning threads; a repeated course is planned
+    /// once and failures get no bound.
+    #[test]
+    fn planning_on_threads_gives_the_same_bounds() {
+        let cfg = EnvConfig::quadrotor3d();
+        let mut courses = episode_courses(&cfg, 3, 7, 7).unwrap();
+        courses.push(courses[2].clone());
+        let eps: Vec<EpisodeSummary> = courses
+            .iter()
+            .enumerate()
+            .map(|(k, c)| EpisodeSummary {
+                success: k != 4,
+                t_end: 5.0,
+                path_length: path_length(c),
+                ..Default::default()
+            })
+            .collect();
+        let one = gaps(&cfg, &courses, &eps, 1).unwrap();
+        // Eight episodes on seven courses, one repeated and one flown without success: six plans.
+        assert_eq!(
+            (one.planned, one.bounds[4], one.bounds[7]),
+            (6, None, one.bounds[2])
+        );
+        for t in [2, 3, 16] {
+            assert_eq!(gaps(&cfg, &courses, &eps, t).unwrap(), one, "{t} threads");
+        }
+    }
 
     #[test]
     fn given_courses_come_back_env_by_env() {
