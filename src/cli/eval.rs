@@ -206,7 +206,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         n,
         seed,
         &eps,
-        super::planner_threads(),
+        flyonic::plan::gap::every_core(),
     )?;
     if args.json {
         let mut o = serde_json::json!({

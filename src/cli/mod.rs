@@ -99,9 +99,3 @@ fn restore_sigpipe() {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
-
-/// Threads for planning the optimality gap's courses (`flyonic eval`): every available core (the
-/// bounds do not depend on it).
-fn planner_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}

@@ -84,7 +84,7 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
         n,
         seed,
         &eps,
-        super::planner_threads(),
+        flyonic::plan::gap::every_core(),
     )?;
     let value = |x: f64| {
         if x.is_finite() {

@@ -114,6 +114,12 @@ pub fn gaps(
     })
 }
 
+/// The threads `flyonic eval` and Python's `evaluate` plan on: every available core (the bounds do
+/// not depend on it).
+pub fn every_core() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// The bound of each course, planned on up to `threads` threads (thread w plans courses w,
 /// w + T, …); the error of the first course in order that fails.
 fn plan_all(cfg: &EnvConfig, courses: &[&[Vec3]], threads: usize) -> Result<Vec<f64>> {
