@@ -191,17 +191,7 @@ fn report<'py>(
         d.set_item("end_reasons", ends)?;
     }
     let gap = py.detach(|| {
-        no_panic(|| {
-            flyonic::trainer::evaluate::optimality_gap(
-                choice,
-                None,
-                n,
-                seed,
-                eps,
-                flyonic::plan::gap::every_core(),
-            )
-            .map_err(to_py)
-        })
+        no_panic(|| flyonic::trainer::evaluate::optimality_gap(choice, None, n, seed, eps).map_err(to_py))
     })?;
     if let Some(g) = gap {
         let list = |v: &[Option<f64>]| v.iter().map(|x| x.and_then(num)).collect::<Vec<_>>();

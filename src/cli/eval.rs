@@ -200,14 +200,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         &mut rng,
     )?;
     let m = EvalMetrics::from_episodes(&eps);
-    let gap = flyonic::trainer::evaluate::optimality_gap(
-        &choice,
-        given.as_deref(),
-        n,
-        seed,
-        &eps,
-        flyonic::plan::gap::every_core(),
-    )?;
+    let gap = flyonic::trainer::evaluate::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
     if args.json {
         let mut o = serde_json::json!({
             "episodes": m.episodes,

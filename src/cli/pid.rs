@@ -78,14 +78,7 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
     let controller = preset.controller_for(&cfg)?;
     let eps = fly_episodes(&controller, env.as_mut(), episodes)?;
     let m = EvalMetrics::from_episodes(&eps);
-    let gap = flyonic::trainer::evaluate::optimality_gap(
-        &choice,
-        given.as_deref(),
-        n,
-        seed,
-        &eps,
-        flyonic::plan::gap::every_core(),
-    )?;
+    let gap = flyonic::trainer::evaluate::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
     let value = |x: f64| {
         if x.is_finite() {
             serde_json::json!(x)

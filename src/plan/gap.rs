@@ -114,8 +114,8 @@ pub fn gaps(
     })
 }
 
-/// The threads `flyonic eval` and Python's `evaluate` plan on: every available core (the bounds do
-/// not depend on it).
+/// The threads [`crate::trainer::evaluate::optimality_gap`] (`flyonic eval`, Python's `evaluate`)
+/// plans on: every available core (the bounds do not depend on it).
 pub fn every_core() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }

@@ -254,14 +254,13 @@ pub fn evaluate(
 
 /// The optimality gap (docs/planning.md) of the flight episodes `eps`: their courses are the
 /// `given` ones (`--trajectories`, flown env by env) or drawn again from the seeded env streams.
-/// The courses are planned on up to `threads` threads ([`gap::gaps`]).
+/// The courses are planned on every core ([`gap::gaps`], [`gap::every_core`]).
 pub fn optimality_gap(
     choice: &EnvChoice,
     given: Option<&[Vec<[f64; 3]>]>,
     n_envs: usize,
     seed: u64,
     eps: &[EpisodeSummary],
-    threads: usize,
 ) -> Result<Option<Gaps>> {
     // The bound is the nominal vehicle's: with randomised mass, thrust or gravity it is not a
     // bound for the drawn vehicles, so no gap is reported (motor lag, delay and noise only slow the
@@ -279,7 +278,7 @@ pub fn optimality_gap(
             .collect(),
         None => gap::episode_courses(cfg, n_envs, seed, eps.len())?,
     };
-    gap::gaps(cfg, &courses, eps, threads).map(Some)
+    gap::gaps(cfg, &courses, eps, gap::every_core()).map(Some)
 }
 
 #[cfg(test)]
