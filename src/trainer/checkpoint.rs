@@ -655,6 +655,12 @@ impl Checkpoint {
         let stored = self.read_f32(name, stored_shape)?;
         let (rows, cols) = (t.shape[0], t.shape.get(1).copied().unwrap_or(1));
         let (rows0, cols0) = (stored_shape[0], stored_shape.get(1).copied().unwrap_or(1));
+        if rows0 > rows || cols0 > cols {
+            return Err(self.err(format!(
+                "tensor `{name}` has shape {stored_shape:?}, larger than the network's {:?}",
+                t.shape
+            )));
+        }
         let mut v = match fresh {
             Some(f) => f.to_vec(),
             None => vec![0.0; rows * cols],
