@@ -38,7 +38,7 @@ fn every_ablation_config_parses_and_validates() {
         n += 1;
     }
     assert_eq!(
-        n, 29,
-        "the twenty-nine ablations of results/min_time_ablations/README.md"
+        n, 30,
+        "the thirty ablations of results/min_time_ablations/README.md"
     );
 }
