@@ -128,9 +128,6 @@ fn plan_all(cfg: &EnvConfig, courses: &[&[Vec3]], threads: usize) -> Result<Vec<
     let one =
         |c: &[Vec3]| -> Result<f64> { Ok(plan(&CourseProblem::for_course(cfg, c, 1)?, &pm, &opts)?.time) };
     let t = threads.clamp(1, courses.len().max(1));
-    if t == 1 {
-        return courses.iter().map(|c| one(c)).collect();
-    }
     let mut out: Vec<Option<Result<f64>>> = (0..courses.len()).map(|_| None).collect();
     std::thread::scope(|scope| {
         let workers: Vec<_> = (0..t)

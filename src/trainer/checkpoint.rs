@@ -176,6 +176,14 @@ fn checksum<'a>(
     format!("{CHECKSUM_ALGORITHM}:{:016x}", h.0)
 }
 
+/// The shape `own` (a checkpoint's network, [`Checkpoint::own_shapes`]) gives the tensor named
+/// as `t`; `t`'s own shape if it has none (reading it then reports the tensor missing).
+fn stored_shape<'a>(own: &'a [TensorInfo], t: &'a TensorInfo) -> &'a [usize] {
+    own.iter()
+        .find(|o| o.name == t.name)
+        .map_or(&t.shape, |o| &o.shape)
+}
+
 /// Write `bytes` to `path` atomically (module docs).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = path
@@ -574,37 +582,34 @@ impl Checkpoint {
                 net.action_dim()
             )));
         }
-        let own = self.own_tensors(net)?;
-        for (t, o) in net.tensors().to_vec().iter().zip(&own) {
-            let fresh = net.params[t.offset..t.offset + t.len()].to_vec();
+        let own = self.own_shapes(net)?;
+        for t in net.tensors().to_vec() {
+            let r = t.offset..t.offset + t.len();
             let v = self
-                .read_param(&t.name, &o.shape, t, net, Some(&fresh))
+                .read_param(
+                    &t.name,
+                    stored_shape(&own, &t),
+                    &t,
+                    net,
+                    Some(&net.params[r.clone()]),
+                )
                 .map_err(|e| {
                     Error::Other(format!(
                         "{e} (checkpoint network: hidden {:?}, {:?})",
                         self.config.policy.hidden, self.config.policy.log_std
                     ))
                 })?;
-            net.params[t.offset..t.offset + t.len()].copy_from_slice(&v);
+            net.params[r].copy_from_slice(&v);
         }
         Ok(())
     }
 
-    /// The checkpoint's own tensors, in the order and with the names of `net`'s, with the widths
-    /// the checkpoint was trained with (`policy.hidden`, `policy.critic_course`). A network with
-    /// the same number of hidden layers, each at least as wide, can hold them (docs/training.md,
-    /// Wider layers on a warm start); any other is refused, naming `policy.hidden`.
-    fn own_tensors(&self, net: &ActorCritic<f32>) -> Result<Vec<TensorInfo>> {
+    /// The shapes of the checkpoint's own tensors, by name: those of its network, with the widths
+    /// it was trained with (`policy.hidden`, `policy.critic_course`). A network with the same
+    /// number of hidden layers, each at least as wide, can hold them (docs/training.md, Wider
+    /// layers on a warm start); any other is refused, naming `policy.hidden`.
+    fn own_shapes(&self, net: &ActorCritic<f32>) -> Result<Vec<TensorInfo>> {
         let (old, new) = (&self.config.policy.hidden, &net.spec().hidden);
-        if old == new {
-            // Only the critic's first layer may differ (a course added): `read_param` handles it.
-            let mut own = net.tensors().to_vec();
-            let first = net.critic().layers()[0].weight;
-            if let Some(t) = own.iter_mut().find(|t| t.offset == first) {
-                t.shape[1] = self.meta.obs_dim + self.config.critic_extra();
-            }
-            return Ok(own);
-        }
         if old.len() != new.len() || old.iter().zip(new).any(|(o, n)| o > n) {
             return Err(Error::invalid(
                 "policy.hidden",
@@ -717,18 +722,19 @@ impl Checkpoint {
                 "optimizer state `{field}` = {value} is out of range ({allowed}); the checkpoint is corrupt"
             )));
         }
-        let own = self.own_tensors(net)?;
-        for (t, o) in net.tensors().iter().zip(&own) {
+        let own = self.own_shapes(net)?;
+        for t in net.tensors() {
             let r = t.offset..t.offset + t.len();
+            let shape = stored_shape(&own, t);
             adam.m[r.clone()].copy_from_slice(&self.read_param(
                 &format!("optimizer.exp_avg.{}", t.name),
-                &o.shape,
+                shape,
                 t,
                 net,
                 None,
             )?);
             let name = format!("optimizer.exp_avg_sq.{}", t.name);
-            let v = self.read_param(&name, &o.shape, t, net, None)?;
+            let v = self.read_param(&name, shape, t, net, None)?;
             if let Some(i) = v.iter().position(|&x| x < 0.0) {
                 return Err(self.err(format!(
                     "tensor `{name}` holds a negative second moment ({}) at index {i}; the checkpoint is corrupt",
