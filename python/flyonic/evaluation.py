@@ -32,7 +32,7 @@ def evaluate(
 
     ``env``: ``None`` (a Policy's own training env), a kind (``"quadrotor3d"``, ``"vtol2d"``,
     ``"office"``, ``"point_mass"``; a Policy's trained phase and observation layout,
-    ``final_lookahead`` and ``lookahead_targets``, are kept), or an env config: a dict,
+    ``final_lookahead``, ``lookahead_targets`` and ``velocity_frame``, are kept), or an env config: a dict,
     TOML text or a path to a TOML file with the keys of a config's ``[env]`` table.
 
     Defaults come from a Policy's training config (``eval.episodes``, ``eval.seed``,

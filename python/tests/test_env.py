@@ -197,6 +197,27 @@ def test_randomised_parameters_are_in_info():
         flyonic.FlyonicEnv("quadrotor3d", config={"randomize": {"mass": 0.0}})
 
 
+def test_the_world_velocity_is_shown_in_place_of_the_body_velocity():
+    # After uneven rotor commands the drone is tilted and turned: entries 9-11 hold R_W v_B, with
+    # R_W rebuilt from the observed body axes, and every other entry is the default env's.
+    env = flyonic.FlyonicEnv("office", config={"velocity_frame": "world"})
+    default = flyonic.FlyonicEnv("office")
+    env.reset(seed=1)
+    default.reset(seed=1)
+    for _ in range(10):
+        a = np.array([2.3, 2.0, 1.9, 2.1])
+        obs, *_ = env.step(a)
+        ref, *_ = default.step(a)
+    bx, bz = ref[3:6], ref[6:9]
+    r = np.column_stack([bx, np.cross(bz, bx), bz])
+    assert np.allclose(obs[9:12], r @ ref[9:12], rtol=0, atol=1e-12)
+    assert not np.allclose(obs[9:12], ref[9:12], atol=1e-3)
+    assert np.array_equal(np.delete(obs, [9, 10, 11]), np.delete(ref, [9, 10, 11]))
+    assert env.observation_names[9:12] == ("v_W.x", "v_W.y", "v_W.z")
+    with pytest.raises(ValueError, match="velocity_frame"):
+        flyonic.FlyonicEnv("vtol2d", config={"velocity_frame": "world"})
+
+
 def test_a_third_target_is_shown_in_place_of_the_world_x_and_y():
     # The office track at the reset: target w1 = (7, 1.5), then w2 = (5, 3) and w3 = (−3, 2.5), so
     # entries 0 and 1 hold w3 − w2 = (−8, −0.5).

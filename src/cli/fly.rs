@@ -6,7 +6,7 @@ use flyonic::env::config::{EnvConfig, EnvKind, Phase};
 use flyonic::env::rollout::Trajectory;
 use flyonic::env::{env_rng, make_env, rollout, Controller, HoverController, RandomController};
 use flyonic::splits::Splits;
-use flyonic::trainer::evaluate::{check_lookahead_fits, env_table_for_kind};
+use flyonic::trainer::evaluate::{check_layout_fits, env_table_for_kind};
 use flyonic::trainer::{EnvChoice, PolicyController};
 use flyonic::Error;
 use std::path::{Path, PathBuf};
@@ -218,7 +218,7 @@ impl Reference {
 /// default of `--env` with the policy's reward phase and observation layout (its run's evaluation
 /// env when that is of the kind `--env` names), else the run's evaluation env (`[eval] env` over
 /// `[env]`, as `flyonic eval` flies by default). The env must have
-/// the policy's observation and action sizes and `lookahead_targets`.
+/// the policy's observation and action sizes, `lookahead_targets` and `velocity_frame`.
 fn load_policy(
     path: &Path,
     args: &FlyArgs,
@@ -269,6 +269,6 @@ fn load_policy(
         ));
     }
     // The sizes fit; the number of targets shown must too.
-    check_lookahead_fits(&loaded, path, &EnvChoice::Flight(Box::new(cfg.clone())))?;
+    check_layout_fits(&loaded, path, &EnvChoice::Flight(Box::new(cfg.clone())))?;
     Ok((controller, cfg))
 }

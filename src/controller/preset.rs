@@ -66,13 +66,21 @@ impl PidPreset {
     }
 
     /// A controller for env `cfg` (its `dt`). The PID reads the world position from observation
-    /// entries 0–2, so an env with `lookahead_targets = 3`, which shows a segment there, is refused.
+    /// entries 0–2 and `v_B` from 9–11, so an env with `lookahead_targets = 3`, which shows a
+    /// segment there, or with `velocity_frame = "world"` is refused.
     pub fn controller_for(self, cfg: &crate::env::config::EnvConfig) -> Result<PidController> {
         if cfg.lookahead_targets != 2 {
             return Err(Error::invalid(
                 "lookahead_targets",
                 cfg.lookahead_targets,
                 "the PID controller reads the world position from observation entries 0-2: it needs 2",
+            ));
+        }
+        if cfg.velocity_frame != crate::env::config::VelocityFrame::Body {
+            return Err(Error::invalid(
+                "velocity_frame",
+                format!("\"{}\"", cfg.velocity_frame.name()),
+                "the PID controller reads the body velocity v_B from observation entries 9-11: it needs \"body\"",
             ));
         }
         self.controller(cfg.dt)

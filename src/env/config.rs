@@ -17,6 +17,7 @@
 //! time_penalty = 0.0           # shaping, off by default: paid in every step
 //! waypoint_bonus = "distance"  # distance | flat (shaping): r_wp = exp(−d/r_tol) or 1
 //! rotation_coefficients = "series"  # series | quotient: how sin n/n, (1 − cos n)/n² are evaluated
+//! velocity_frame = "body"      # body | world (quadrotors): v_B or R_W·v_B in observation 10–12
 //!
 //! [fast]                       # the phase constants of the reward
 //! v_max = 30.0
@@ -176,6 +177,29 @@ pub enum FinalLookahead {
 
 fn default_lookahead_targets() -> usize {
     2
+}
+
+/// The frame of the velocity in observation entries 10–12 (env key `velocity_frame`;
+/// docs/environments.md, Observation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocityFrame {
+    /// `v_B`, the body frame (the original).
+    #[default]
+    Body,
+    /// `v_W = R_W·v_B`, the world frame (improvement, quadrotor envs only): the frame of the
+    /// target entries beside it, so that "flying towards the target" is linear in the inputs.
+    World,
+}
+
+impl VelocityFrame {
+    /// The name used in config files and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            VelocityFrame::Body => "body",
+            VelocityFrame::World => "world",
+        }
+    }
 }
 
 /// Named waypoint sources (docs/paths.md, docs/environments.md).
@@ -492,6 +516,10 @@ pub struct EnvConfig {
     /// (docs/environments.md, Observation).
     #[serde(default = "default_lookahead_targets")]
     pub lookahead_targets: usize,
+    /// The frame of the observed velocity: `body` (default, the original's `v_B`) or `world`
+    /// (improvement, quadrotor envs only: `R_W·v_B` in the same entries).
+    #[serde(default)]
+    pub velocity_frame: VelocityFrame,
     /// Improvement, off by default: project R back onto SO(3) after each step.
     pub orthonormalize: bool,
     /// How the rotation update evaluates `sin n / n` and `(1 − cos n)/n²`: `series` (default) or
@@ -557,6 +585,7 @@ impl EnvConfig {
             next_next_after_last: NextNextAfterLast::Keep,
             final_lookahead: FinalLookahead::Dummy,
             lookahead_targets: 2,
+            velocity_frame: VelocityFrame::Body,
             orthonormalize: false,
             rotation_coefficients: RotationCoefficients::Series,
             crash_penalty: 0.0,
@@ -725,6 +754,13 @@ impl EnvConfig {
                 "lookahead_targets",
                 self.lookahead_targets,
                 "3 is for the quadrotor envs (quadrotor3d, office); vtol2d shows 2 targets",
+            ));
+        }
+        if self.velocity_frame == VelocityFrame::World && self.env == EnvKind::Vtol2d {
+            return Err(Error::invalid(
+                "velocity_frame",
+                "\"world\"",
+                "\"world\" is for the quadrotor envs (quadrotor3d, office); vtol2d observes \"body\"",
             ));
         }
         if !(2..=100_000).contains(&self.num_waypoints) {

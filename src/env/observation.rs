@@ -44,6 +44,29 @@ pub const NAMES_3D_LOOKAHEAD3: [&str; OBS_DIM_3D] = {
     n
 };
 
+/// The 3D names with `velocity_frame = "world"`: entries 9–11 hold `v_W = R_W·v_B`.
+pub const NAMES_3D_WORLD_VELOCITY: [&str; OBS_DIM_3D] = with_world_velocity(NAMES_3D);
+
+/// The 3D names with `lookahead_targets = 3` and `velocity_frame = "world"`.
+pub const NAMES_3D_LOOKAHEAD3_WORLD_VELOCITY: [&str; OBS_DIM_3D] = with_world_velocity(NAMES_3D_LOOKAHEAD3);
+
+const fn with_world_velocity(mut n: [&'static str; OBS_DIM_3D]) -> [&'static str; OBS_DIM_3D] {
+    n[9] = "v_W.x";
+    n[10] = "v_W.y";
+    n[11] = "v_W.z";
+    n
+}
+
+/// The names of the 3D observation entries for `lookahead_targets` (2 or 3) and the velocity frame.
+pub fn names_3d(lookahead_targets: usize, world_velocity: bool) -> &'static [&'static str; OBS_DIM_3D] {
+    match (lookahead_targets == 3, world_velocity) {
+        (false, false) => &NAMES_3D,
+        (true, false) => &NAMES_3D_LOOKAHEAD3,
+        (false, true) => &NAMES_3D_WORLD_VELOCITY,
+        (true, true) => &NAMES_3D_LOOKAHEAD3_WORLD_VELOCITY,
+    }
+}
+
 /// Names of the 2D observation entries.
 pub const NAMES_2D: [&str; OBS_DIM_2D] = [
     "x_W.x",
@@ -105,6 +128,15 @@ pub fn write_3d(obs: &mut [f64], s: &RigidBodyState, course: &Course, after_last
             obs[..2].fill(0.0);
         }
     }
+}
+
+/// With `velocity_frame = "world"` (improvement, quadrotor envs): overwrite the velocity entries
+/// `velocity` (3D entries 9–11, written as `v_B` by [`write_3d`]) with the world-frame velocity
+/// `v_W = R_W·v_B`, the frame of the target entries `w[cp] − x_W` beside them.
+#[inline]
+pub fn write_world_velocity(velocity: &mut [f64], s: &RigidBodyState) {
+    let v_w = s.r_w * s.v_b;
+    velocity.copy_from_slice(v_w.as_slice());
 }
 
 /// The 2D observation: `x`, `z`, `R_W[1,1]`, `R_W[3,1]`, `v_B,x`, `v_B,y`, `ω_B,z`, the x and z

@@ -4,7 +4,7 @@
 
 use super::actuation::Actuation;
 use super::api::{BoxSpace, EnvSpec, Environment, Step, StepInfo};
-use super::config::{EnvConfig, EnvKind, NextNextAfterLast, StartPosition, WaypointSource};
+use super::config::{EnvConfig, EnvKind, NextNextAfterLast, StartPosition, VelocityFrame, WaypointSource};
 use super::course::{Course, Projection};
 use super::dynamics::{MotorInput, Scales};
 use super::reference_starts::LapState;
@@ -169,6 +169,23 @@ pub struct WaypointEnv<V: Vehicle> {
     actuation: Option<Box<Actuation<V>>>,
     /// `reference_starts`: its probability and the replayed lap's states; `None` when off.
     reference: Option<(f64, Vec<LapState>)>,
+}
+
+/// Write the observation of state `s`: the vehicle's layout ([`Vehicle::observe`]), then, with
+/// `velocity_frame = "world"`, the velocity entries in the world frame
+/// ([`super::observation::write_world_velocity`]; config validation keeps it to the quadrotors).
+#[inline]
+fn observe<V: Vehicle>(
+    obs: &mut [f64],
+    s: &RigidBodyState,
+    course: &Course,
+    after_last: NextNextAfterLast,
+    frame: VelocityFrame,
+) {
+    V::observe(obs, s, course, after_last);
+    if frame == VelocityFrame::World {
+        super::observation::write_world_velocity(&mut obs[V::OBS_LAYOUT.velocity], s);
+    }
 }
 
 impl<V: Vehicle> WaypointEnv<V> {
@@ -379,11 +396,12 @@ impl<V: Vehicle> WaypointEnv<V> {
         self.projection = self.course.project(&s.body.x_w);
         self.speed = s.body.v_b.norm();
         self.steps = s.steps;
-        V::observe(
+        observe::<V>(
             &mut self.obs,
             &self.states[0],
             &self.course,
             self.cfg.next_next_after_last,
+            self.cfg.velocity_frame,
         );
     }
 
@@ -429,11 +447,12 @@ impl<V: Vehicle> WaypointEnv<V> {
         self.steps = 0;
         self.episode_return = 0.0;
         self.status = Status::Running;
-        V::observe(
+        observe::<V>(
             &mut self.obs,
             &self.states[0],
             &self.course,
             NextNextAfterLast::Keep,
+            self.cfg.velocity_frame,
         );
         if let Some(a) = &mut self.actuation {
             a.perturb_observation(&mut self.obs);
@@ -462,7 +481,13 @@ impl<V: Vehicle> WaypointEnv<V> {
         self.projection = self.course.project(&x);
         self.progress = self.course.progress(&self.projection);
 
-        V::observe(&mut self.obs, state, &self.course, self.cfg.next_next_after_last);
+        observe::<V>(
+            &mut self.obs,
+            state,
+            &self.course,
+            self.cfg.next_next_after_last,
+            self.cfg.velocity_frame,
+        );
         if let Some(a) = &mut self.actuation {
             a.perturb_observation(&mut self.obs);
         }
@@ -634,8 +659,11 @@ impl<V: Vehicle> Environment for WaypointEnv<V> {
             observation_space: BoxSpace::unbounded(V::OBS_DIM),
             action_space: declared,
             effective_action_space: effective,
-            observation_names: if self.cfg.lookahead_targets == 3 {
-                &super::observation::NAMES_3D_LOOKAHEAD3
+            observation_names: if V::OBS_DIM == super::observation::OBS_DIM_3D {
+                super::observation::names_3d(
+                    self.cfg.lookahead_targets,
+                    self.cfg.velocity_frame == VelocityFrame::World,
+                )
             } else {
                 V::OBS_NAMES
             },

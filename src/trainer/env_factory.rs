@@ -81,6 +81,15 @@ impl EnvChoice {
         }
     }
 
+    /// The frame of the observed velocity (env key `velocity_frame`; the point mass counts as
+    /// the default `body`).
+    pub fn velocity_frame(&self) -> crate::env::config::VelocityFrame {
+        match self {
+            EnvChoice::Flight(c) => c.velocity_frame,
+            EnvChoice::PointMass(_) => crate::env::config::VelocityFrame::Body,
+        }
+    }
+
     /// The kind's name.
     pub fn kind_name(&self) -> &'static str {
         match self {

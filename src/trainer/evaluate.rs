@@ -75,7 +75,7 @@ pub fn end_reason_counts(eps: &[EpisodeSummary]) -> Option<std::collections::BTr
 
 /// The keys of the trained env that an evaluation on another kind keeps: the reward phase and the
 /// observation layout the policy reads.
-pub const KEPT_FOR_KIND: [&str; 3] = ["phase", "final_lookahead", "lookahead_targets"];
+pub const KEPT_FOR_KIND: [&str; 4] = ["phase", "final_lookahead", "lookahead_targets", "velocity_frame"];
 
 /// The `[env]` table for evaluating a policy trained with the table `trained` on the env kind
 /// `kind`: `trained` itself for its own kind, otherwise `{ env = kind }` with the trained
@@ -126,13 +126,20 @@ pub fn check_policy_fits(
             choice.kind_name(),
         )));
     }
-    check_lookahead_fits(loaded, path, choice)
+    check_layout_fits(loaded, path, choice)
 }
 
-/// Check that env `choice` shows as many targets ahead as the policy loaded from `path` was
-/// trained with (`lookahead_targets`: the same entries mean something else otherwise).
-pub fn check_lookahead_fits(loaded: &LoadedPolicy, path: &Path, choice: &EnvChoice) -> Result<()> {
-    let trained = super::warm_start::trained_lookahead_targets(&loaded.config)?;
+/// Check that env `choice` has the observation layout the policy loaded from `path` was trained
+/// with: as many targets ahead (`lookahead_targets`) and the same `velocity_frame` (the same
+/// entries mean something else otherwise).
+pub fn check_layout_fits(loaded: &LoadedPolicy, path: &Path, choice: &EnvChoice) -> Result<()> {
+    let env = super::warm_start::trained_env(&loaded.config)?;
+    super::warm_start::check_velocity_frame(
+        env.velocity_frame(),
+        choice.velocity_frame(),
+        &path.display().to_string(),
+    )?;
+    let trained = env.lookahead_targets();
     if trained != choice.lookahead_targets() {
         return Err(Error::invalid(
             "env.lookahead_targets",

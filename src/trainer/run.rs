@@ -606,6 +606,17 @@ fn check_phase_envs(cfg: &TrainConfig) -> Result<(usize, usize)> {
         };
         let (env_choice, eval_choice) = (EnvChoice::parse(&pc.env)?, pc.eval_env()?);
         for (what, c) in [("env", &env_choice), ("eval env", &eval_choice)] {
+            if c.velocity_frame() != first_choice.velocity_frame() {
+                return Err(Error::invalid(
+                    field(what, ".velocity_frame"),
+                    format!("\"{}\"", c.velocity_frame().name()),
+                    format!(
+                        "every env of a run needs the training env's \"{}\": the velocity entries \
+                         would hold another quantity",
+                        first_choice.velocity_frame().name()
+                    ),
+                ));
+            }
             if c.lookahead_targets() != first_choice.lookahead_targets() {
                 return Err(Error::invalid(
                     field(what, ".lookahead_targets"),
@@ -708,8 +719,16 @@ fn init_from(
             ck.config.policy.hidden, cfg.policy.hidden
         ));
     }
-    let from = super::warm_start::trained_lookahead_targets(&ck.config)?;
-    let to = EnvChoice::parse(&cfg.phase_config(0).env)?.lookahead_targets();
+    let (trained, first) = (
+        super::warm_start::trained_env(&ck.config)?,
+        EnvChoice::parse(&cfg.phase_config(0).env)?,
+    );
+    super::warm_start::check_velocity_frame(
+        trained.velocity_frame(),
+        first.velocity_frame(),
+        &format!("train.init_from {}", path.display()),
+    )?;
+    let (from, to) = (trained.lookahead_targets(), first.lookahead_targets());
     if let Some(note) = super::warm_start::adapt_lookahead(learner, from, to)? {
         observer.on_message(&note);
     }

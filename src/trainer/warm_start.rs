@@ -12,6 +12,7 @@
 use super::config::TrainConfig;
 use super::env_factory::EnvChoice;
 use super::learner::Learner;
+use crate::env::config::VelocityFrame;
 use crate::{Error, Result};
 
 /// Observation entries that change meaning between 2 and 3 targets ahead.
@@ -19,11 +20,34 @@ pub const CHANGED_ENTRIES: [usize; 2] = [0, 1];
 /// The entries whose normaliser statistics the changed ones start from.
 pub const STATS_FROM: [usize; 2] = [18, 19];
 
-/// How many targets ahead the policy of a run with config `cfg` saw: its last phase's env's
-/// `lookahead_targets` (every env of a run shows the same number).
-pub fn trained_lookahead_targets(cfg: &TrainConfig) -> Result<usize> {
+/// The env of the last phase of a run with config `cfg`: the observation layout its policy
+/// reads (`lookahead_targets`, `velocity_frame`; every env of a run has the same).
+pub fn trained_env(cfg: &TrainConfig) -> Result<EnvChoice> {
     let last = cfg.phases().len().saturating_sub(1);
-    Ok(EnvChoice::parse(&cfg.phase_config(last).env)?.lookahead_targets())
+    EnvChoice::parse(&cfg.phase_config(last).env)
+}
+
+/// How many targets ahead the policy of a run with config `cfg` saw.
+pub fn trained_lookahead_targets(cfg: &TrainConfig) -> Result<usize> {
+    Ok(trained_env(cfg)?.lookahead_targets())
+}
+
+/// Refuse a warm start (or an evaluation) across a change of `velocity_frame`: the velocity
+/// entries would hold another quantity, and no weight surgery maps `v_B` to `R_W·v_B`.
+/// `source` says what the policy is, for the error.
+pub fn check_velocity_frame(trained: VelocityFrame, to: VelocityFrame, source: &str) -> Result<()> {
+    if trained == to {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        "env.velocity_frame",
+        format!("\"{}\"", to.name()),
+        format!(
+            "{source} was trained with velocity_frame = \"{}\": the velocity entries would hold \
+             another quantity; set it in the env",
+            trained.name()
+        ),
+    ))
 }
 
 /// Prepare `learner` (just loaded from a checkpoint whose training env showed `from` targets

@@ -397,6 +397,61 @@ fn a_warm_start_to_three_targets_ahead_is_prepared_and_the_rest_refused() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// `env.velocity_frame` cannot change on a warm start (either way), an evaluation env of the
+/// other frame is refused, evaluating on another kind keeps the frame, and every env of a run
+/// needs the training env's frame.
+#[test]
+fn a_change_of_velocity_frame_is_refused_on_a_warm_start_and_an_evaluation() {
+    let d = tmp("velocity_frame");
+    let body = parse(
+        "seed = 3\nthreads = 1\n[env]\nenv = \"office\"\n[policy]\nhidden = [8]\nobs_norm = true\n[ppo]\n\
+         num_envs = 2\nrollout_steps = 16\n[train]\ntotal_steps = 32\ncheckpoint_every = 32\n[eval]\nevery = 0\n\
+         episodes = 2\n",
+    )
+    .unwrap();
+    let mut world = body.clone();
+    world
+        .env
+        .insert("velocity_frame".into(), toml::Value::String("world".into()));
+    run(&body, &d.join("body"), false).0.unwrap();
+    run(&world, &d.join("world"), false).0.unwrap();
+    for (cfg, from) in [(&world, "body"), (&body, "world")] {
+        let mut warm = cfg.clone();
+        warm.train.init_from = Some(d.join(from).join("checkpoint.safetensors"));
+        assert_mentions(
+            &err_of(run(&warm, &d.join(format!("warm_{from}")), false).0),
+            &[
+                "env.velocity_frame",
+                &format!("trained with velocity_frame = \"{from}\""),
+            ],
+        );
+    }
+    let w = d.join("world/checkpoint.safetensors");
+    let loaded = flyonic::trainer::load_policy(&w).unwrap();
+    let kept = flyonic::trainer::evaluate::env_table_for_kind(&loaded.config.env, "quadrotor3d");
+    assert_eq!(
+        kept.get("velocity_frame"),
+        Some(&toml::Value::String("world".into()))
+    );
+    let office = EnvChoice::parse(&parse("[env]\nenv = \"office\"\n").unwrap().env).unwrap();
+    assert_mentions(
+        &err_of(flyonic::trainer::evaluate::check_policy_fits(
+            &loaded, &w, &office, 21, 4,
+        )),
+        &[
+            "env.velocity_frame",
+            "was trained with velocity_frame = \"world\"",
+        ],
+    );
+    let mut mixed = world;
+    mixed.eval.env = Some(parse("[env]\nenv = \"office\"\n").unwrap().env);
+    assert_mentions(
+        &err_of(run(&mixed, &d.join("mixed"), false).0),
+        &["eval.env.velocity_frame", "training env's \"world\""],
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 /// `policy.critic_course`: out of range, and on an env without a course, refused naming the key.
 #[test]
 fn a_privileged_critic_out_of_range_or_without_a_course_is_refused() {

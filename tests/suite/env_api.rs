@@ -510,6 +510,69 @@ fn final_lookahead_straight_reaches_the_env_observation() {
     assert_eq!(&dummy[..18], &straight[..18]);
 }
 
+/// `velocity_frame = "world"` (improvement): after steps that tilt and turn the drone, entries
+/// 9–11 hold `R_W·v_B` of the state, rebuilt here from the observed body axes (entries 3–8) and
+/// the body-frame env's `v_B`; every other entry is the body-frame env's, bit for bit; the names
+/// say so; vtol2d refuses it, naming the key.
+#[test]
+fn velocity_frame_world_reaches_the_env_observation() {
+    let env = |extra: &str| {
+        let cfg = EnvConfig::from_toml_str(&format!("env = \"office\"\n{extra}"), "t").unwrap();
+        Quadrotor3d::new(&cfg).unwrap()
+    };
+    let (mut body, mut world) = (env(""), env("velocity_frame = \"world\""));
+    let (b0, w0) = (
+        body.reset(&mut env_rng(1, 0)).unwrap().to_vec(),
+        world.reset(&mut env_rng(1, 0)).unwrap().to_vec(),
+    );
+    assert_eq!(b0, w0, "at rest both frames show v = 0");
+    // Uneven rotor commands roll, pitch and yaw the drone while it climbs.
+    let mut tilted = false;
+    for k in 0..12 {
+        let a = [2.2 + 0.02 * k as f64, 2.0, 1.9, 2.1];
+        let (b, w) = (
+            body.step(&a).unwrap().obs.to_vec(),
+            world.step(&a).unwrap().obs.to_vec(),
+        );
+        let col = |o: &[f64], i: usize| Vec3::new(o[i], o[i + 1], o[i + 2]);
+        let (bx, bz) = (col(&b, 3), col(&b, 6));
+        let r = flyonic::Mat3::from_columns(&[bx, bz.cross(&bx), bz]);
+        let v_w = r * col(&b, 9);
+        for i in 0..3 {
+            assert!(
+                (w[9 + i] - v_w[i]).abs() < 1e-12,
+                "step {k}: {} vs {}",
+                w[9 + i],
+                v_w[i]
+            );
+        }
+        assert_eq!((&b[..9], &b[12..]), (&w[..9], &w[12..]), "step {k}");
+        tilted |= (v_w - col(&b, 9)).norm() > 1e-3;
+    }
+    assert!(
+        tilted,
+        "the steps must turn the drone for the test to see the frame"
+    );
+    assert_eq!(body.spec().observation_names[9..12], ["v_B.x", "v_B.y", "v_B.z"]);
+    assert_eq!(world.spec().observation_names[9..12], ["v_W.x", "v_W.y", "v_W.z"]);
+    let both = env("velocity_frame = \"world\"\nlookahead_targets = 3");
+    assert_eq!(
+        both.spec().observation_names[..2],
+        ["after_next.x - next.x", "after_next.y - next.y"]
+    );
+    assert_eq!(both.spec().observation_names[9], "v_W.x");
+    for (text, needle) in [
+        ("env = \"vtol2d\"\nvelocity_frame = \"world\"", "quadrotor envs"),
+        (
+            "env = \"office\"\nvelocity_frame = \"inertial\"",
+            "velocity_frame",
+        ),
+    ] {
+        let e = EnvConfig::from_toml_str(text, "t").unwrap_err().to_string();
+        assert!(e.contains("velocity_frame") && e.contains(needle), "{e}");
+    }
+}
+
 /// `lookahead_targets = 3` (improvement): the reset observation's entries 0 and 1 hold the x and y
 /// of `w3 − w2`, every other entry is the default's; the names say so; 4, or 3 on vtol2d, is an
 /// error naming the key.

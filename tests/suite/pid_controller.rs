@@ -276,3 +276,17 @@ fn the_pid_refuses_an_env_that_shows_three_targets() {
         .controller_for(&flyonic::env::config::EnvConfig::office())
         .is_ok());
 }
+
+/// The PID reads `v_B` from observation entries 9–11, which `velocity_frame = "world"` fills with
+/// `R_W·v_B`: such an env is refused, naming the key.
+#[test]
+fn the_pid_refuses_an_env_that_shows_the_world_velocity() {
+    let cfg =
+        flyonic::env::config::EnvConfig::from_toml_str("env = \"office\"\nvelocity_frame = \"world\"", "t")
+            .unwrap();
+    let e = PidPreset::Tuned.controller_for(&cfg).unwrap_err().to_string();
+    assert!(
+        e.contains("velocity_frame") && e.contains("needs \"body\""),
+        "{e}"
+    );
+}
