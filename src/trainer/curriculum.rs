@@ -16,7 +16,8 @@
 //!
 //! A phase's effective config ([`TrainConfig::phase_config`]) is the run's config with the phase's
 //! `env` table merged over the run's `[env]` (a table that names `env` stands alone instead) and
-//! over the evaluation env of `eval.env` if there is one, its `ppo.lr` / `ppo.entropy_weight` and,
+//! over the evaluation env of `eval.env` if there is one, its `ppo.lr` / `entropy_weight` / `gamma` /
+//! `gae_lambda` and,
 //! for a `restart` phase, its seed. At a phase boundary the
 //! weights, ADAM's state and the observation statistics carry on. Without `restart` the
 //! environments are rebuilt for the new phase and every env keeps its random stream and its
@@ -79,7 +80,7 @@ pub struct PhaseConfig {
     pub seed: Option<u64>,
 }
 
-/// The PPO settings a phase may change: both are scalars of the update, so the buffers, the
+/// The PPO settings a phase may change: all are scalars of the update, so the buffers, the
 /// networks and the optimiser state are unaffected.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -90,6 +91,13 @@ pub struct PhasePpo {
     /// `ppo.entropy_weight` during the phase.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub entropy_weight: Option<f64>,
+    /// `ppo.gamma` during the phase (the update that straddles the boundary uses the new value
+    /// for its whole rollout).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma: Option<f64>,
+    /// `ppo.gae_lambda` during the phase (as `gamma`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gae_lambda: Option<f64>,
 }
 
 /// When a phase ends.
@@ -261,6 +269,8 @@ impl TrainConfig {
         if let Some(o) = p.ppo {
             c.ppo.lr = o.lr.unwrap_or(c.ppo.lr);
             c.ppo.entropy_weight = o.entropy_weight.unwrap_or(c.ppo.entropy_weight);
+            c.ppo.gamma = o.gamma.unwrap_or(c.ppo.gamma);
+            c.ppo.gae_lambda = o.gae_lambda.unwrap_or(c.ppo.gae_lambda);
         }
         // The streams in use come from the last restart up to this phase.
         for (i, q) in self.phases().iter().enumerate().take(k + 1) {
@@ -397,6 +407,11 @@ impl TrainConfig {
                 if let Some(w) = o.entropy_weight {
                     super::config::in_range(&f("ppo.entropy_weight"), w, 0.0, 1e6)?;
                 }
+                for (key, v) in [("ppo.gamma", o.gamma), ("ppo.gae_lambda", o.gae_lambda)] {
+                    if let Some(v) = v {
+                        super::config::in_range(&f(key), v, 0.0, 1.0)?;
+                    }
+                }
             }
             let pc = self.phase_config(k);
             EnvChoice::parse(&pc.env).map_err(|e| in_field(e, &f("env")))?;
@@ -522,7 +537,17 @@ restart = true
                 &["phase[1].evaluations", "success"],
             ),
             ("steps = 1000", "stepz = 5", &["stepz", "c.toml"]),
-            ("steps = 1000", "ppo = { gamma = 0.9 }", &["gamma"]),
+            ("steps = 1000", "ppo = { clip_range = 0.1 }", &["clip_range"]),
+            (
+                "steps = 1000",
+                "ppo = { gamma = 1.5 }",
+                &["curriculum.phase[1].ppo.gamma", "1.5"],
+            ),
+            (
+                "steps = 1000",
+                "ppo = { gae_lambda = -0.5 }",
+                &["curriculum.phase[1].ppo.gae_lambda"],
+            ),
             (
                 "steps = 1000",
                 "ppo = { lr = -1.0 }",

@@ -65,8 +65,8 @@ every = 100
 episodes = 16
 "#;
 
-/// Phase `a` (300 steps of the toy as it is); phase `b` (restart with seed 9, other env settings
-/// and learning rate, 200 steps); phase `c` (carries on from `b` with other settings, to the end).
+/// Phase `a` (300 steps of the toy as it is); phase `b` (restart with seed 9, other env settings,
+/// learning rate, γ and λ, 200 steps); phase `c` (carries on from `b` with other settings, to the end).
 fn curriculum(total: u64) -> TrainConfig {
     let mut c = parse(&format!(
         "{TOY}
@@ -76,7 +76,7 @@ steps = 300
 [[curriculum.phase]]
 name = \"b\"
 env = {{ tolerance = 0.2, max_steps = 30 }}
-ppo = {{ lr = 1e-3 }}
+ppo = {{ lr = 1e-3, gamma = 0.95, gae_lambda = 0.9 }}
 restart = true
 seed = 9
 steps = 200
@@ -98,6 +98,8 @@ fn standalone_b(init: &Path) -> TrainConfig {
     b.env.insert("tolerance".into(), toml::Value::Float(0.2));
     b.env.insert("max_steps".into(), toml::Value::Integer(30));
     b.ppo.lr = 1e-3;
+    b.ppo.gamma = 0.95;
+    b.ppo.gae_lambda = 0.9;
     b.seed = 9;
     b.train.total_steps = 200;
     b.train.init_from = Some(init.to_path_buf());
@@ -146,7 +148,7 @@ impl TrainObserver for StopAt {
 
 /// Which configuration equals which: the curriculum's rows up to step 300 are those of the toy
 /// config run alone for 300 steps (`A`, seed 7); its rows in (300, 500] are those of `B`: the toy
-/// with phase b's env settings, `ppo.lr = 1e-3` and `seed = 9`, 200 steps, `train.init_from = A's
+/// with phase b's env settings, `ppo.lr = 1e-3`, `gamma = 0.95`, `gae_lambda = 0.9` and `seed = 9`, 200 steps, `train.init_from = A's
 /// checkpoint` with `init_load = "weights_and_optimizer"`, with step and transitions shifted by
 /// 300 steps and update by A's 4 updates. For that the phase has `restart = true` (new env
 /// streams, action and shuffle streams of seed 9, the partial rollout dropped, the update cycle
