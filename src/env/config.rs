@@ -188,7 +188,8 @@ pub enum VelocityFrame {
     #[default]
     Body,
     /// `v_W = R_W·v_B`, the world frame (improvement, quadrotor envs only): the frame of the
-    /// target entries beside it, so that "flying towards the target" is linear in the inputs.
+    /// target entries beside it, so that the network need not rotate `v_B` by the attitude
+    /// entries before comparing it with the targets.
     World,
 }
 
