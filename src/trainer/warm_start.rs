@@ -27,11 +27,6 @@ pub fn trained_env(cfg: &TrainConfig) -> Result<EnvChoice> {
     EnvChoice::parse(&cfg.phase_config(last).env)
 }
 
-/// How many targets ahead the policy of a run with config `cfg` saw.
-pub fn trained_lookahead_targets(cfg: &TrainConfig) -> Result<usize> {
-    Ok(trained_env(cfg)?.lookahead_targets())
-}
-
 /// Refuse a warm start (or an evaluation) across a change of `velocity_frame`: the velocity
 /// entries would hold another quantity, and no weight surgery maps `v_B` to `R_W·v_B`.
 /// `source` says what the policy is, for the error.
