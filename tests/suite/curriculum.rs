@@ -556,3 +556,51 @@ env = { env = "office" }
     assert!(env_line(&[]).contains("office"), "{}", env_line(&[]));
     assert!(env_line(&["--env", "quadrotor3d"]).contains("quadrotor3d"));
 }
+
+/// The generalist in one run (configs/office_generalisation_one_run*.toml): every phase trains on
+/// the horizontal courses of the paper's protocol and evaluates on the office track, with the
+/// same observation layout in both; each phase advances after a fixed step count (no decision
+/// reads the office track); the two configs differ in the velocity frame and nothing else.
+#[test]
+fn the_one_run_generalists_train_on_horizontal_courses_in_every_phase() {
+    use flyonic::env::config::VelocityFrame;
+    use flyonic::path::WaypointGenerator;
+    use flyonic::trainer::curriculum::Advance;
+    let office = flyonic::env::EnvConfig::office();
+    let body = shipped("office_generalisation_one_run.toml");
+    let world = shipped("office_generalisation_one_run_world_velocity.toml");
+    for (cfg, frame) in [(&body, VelocityFrame::Body), (&world, VelocityFrame::World)] {
+        let phases = cfg.phases();
+        assert_eq!(phases.len(), 5);
+        for (k, p) in phases.iter().enumerate() {
+            assert!(
+                matches!(p.advance(), Advance::Steps(_)) || k == phases.len() - 1,
+                "phase {k} advances on a step count"
+            );
+            let pc = cfg.phase_config(k);
+            let (Ok(EnvChoice::Flight(t)), Ok(EnvChoice::Flight(e))) =
+                (EnvChoice::parse(&pc.env), pc.eval_env())
+            else {
+                panic!("flight envs")
+            };
+            let WaypointSource::Generator(g) = t.waypoints.resolve().unwrap() else {
+                panic!("phase {k} trains on random courses")
+            };
+            assert_eq!(g, WaypointGenerator::horizontal(), "phase {k}");
+            assert_eq!((t.env, t.num_waypoints), (EnvKind::Office, 9));
+            assert_eq!(
+                e.waypoints, office.waypoints,
+                "phase {k} evaluates on the office track"
+            );
+            assert_eq!((t.velocity_frame, e.velocity_frame), (frame, frame));
+            assert_eq!((t.lookahead_targets, e.lookahead_targets), (3, 3));
+            assert_eq!((t.final_lookahead, t.phase), (e.final_lookahead, e.phase));
+        }
+    }
+    let mut same = world.clone();
+    same.env.remove("velocity_frame");
+    if let Some(e) = same.eval.env.as_mut() {
+        e.remove("velocity_frame");
+    }
+    assert_eq!(same, body);
+}
