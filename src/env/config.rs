@@ -179,7 +179,7 @@ fn default_lookahead_targets() -> usize {
     2
 }
 
-/// The frame of the velocity in observation entries 10–12 (env key `velocity_frame`;
+/// The frame of the velocity in observation entries 9–11 (0-based; env key `velocity_frame`;
 /// docs/environments.md, Observation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
