@@ -1,7 +1,7 @@
 //! Observation layouts (docs/environments.md, Observation). Both are written in place into the environment's
 //! buffer, so entries that the original stops refreshing keep their previous values.
 
-use super::config::NextNextAfterLast;
+use super::config::{NextNextAfterLast, VelocityFrame};
 use super::course::Course;
 use crate::integrate::RigidBodyState;
 
@@ -58,8 +58,8 @@ const fn with_world_velocity(mut n: [&'static str; OBS_DIM_3D]) -> [&'static str
 }
 
 /// The names of the 3D observation entries for `lookahead_targets` (2 or 3) and the velocity frame.
-pub fn names_3d(lookahead_targets: usize, world_velocity: bool) -> &'static [&'static str; OBS_DIM_3D] {
-    match (lookahead_targets == 3, world_velocity) {
+pub fn names_3d(lookahead_targets: usize, frame: VelocityFrame) -> &'static [&'static str; OBS_DIM_3D] {
+    match (lookahead_targets == 3, frame == VelocityFrame::World) {
         (false, false) => &NAMES_3D,
         (true, false) => &NAMES_3D_LOOKAHEAD3,
         (false, true) => &NAMES_3D_WORLD_VELOCITY,

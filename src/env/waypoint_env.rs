@@ -660,10 +660,7 @@ impl<V: Vehicle> Environment for WaypointEnv<V> {
             action_space: declared,
             effective_action_space: effective,
             observation_names: if V::OBS_DIM == super::observation::OBS_DIM_3D {
-                super::observation::names_3d(
-                    self.cfg.lookahead_targets,
-                    self.cfg.velocity_frame == VelocityFrame::World,
-                )
+                super::observation::names_3d(self.cfg.lookahead_targets, self.cfg.velocity_frame)
             } else {
                 V::OBS_NAMES
             },

@@ -565,7 +565,7 @@ fn velocity_frame_world_reaches_the_env_observation() {
         ("env = \"vtol2d\"\nvelocity_frame = \"world\"", "quadrotor envs"),
         (
             "env = \"office\"\nvelocity_frame = \"inertial\"",
-            "velocity_frame",
+            "expected `body` or `world`",
         ),
     ] {
         let e = EnvConfig::from_toml_str(text, "t").unwrap_err().to_string();
