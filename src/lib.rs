@@ -16,9 +16,8 @@ pub mod controller;
 pub mod env;
 pub mod error;
 pub mod export;
-pub mod format;
 pub mod integrate;
-mod json_f64;
+pub mod io;
 #[cfg(feature = "julia")]
 pub mod julia;
 pub mod model;

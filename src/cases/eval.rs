@@ -65,7 +65,7 @@ impl Outputs {
     /// The outputs as the JSON `expected` object; a non-finite value is written as `"NaN"`,
     /// `"inf"` or `"-inf"` (docs/cases.md, "Non-finite values").
     pub fn to_json(&self) -> Map<String, Value> {
-        let num = |x: f64| match crate::json_f64::non_finite_name(x) {
+        let num = |x: f64| match crate::io::json_f64::non_finite_name(x) {
             Some(name) => Value::String(name.into()),
             None => Value::from(x),
         };

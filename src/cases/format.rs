@@ -274,34 +274,8 @@ impl CaseFile {
     /// Write [`Self::to_json_string`] to `path` atomically (temporary file in the same folder, then
     /// rename), so a reader never sees a half-written file.
     pub fn write_atomic(&self, path: &Path) -> Result<()> {
-        write_atomic(path, &self.to_json_string())
+        crate::io::write_atomic(path, self.to_json_string().as_bytes())
     }
-}
-
-/// Write `text` to `path` through a temporary file in the same folder and a rename.
-pub fn write_atomic(path: &Path, text: &str) -> Result<()> {
-    use std::io::Write;
-    let name = path.file_name().ok_or_else(|| {
-        Error::io(
-            path,
-            std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path"),
-        )
-    })?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(text.as_bytes())?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
 }
 
 /// Parse JSON text into a value; a syntax error names `origin`, the line and column, the nearest

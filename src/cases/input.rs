@@ -95,7 +95,7 @@ impl<'a> Fields<'a> {
                 _ => Err(self.error(path, n, "must be a finite number")),
             },
             Value::String(s) if self.non_finite => {
-                crate::json_f64::non_finite_from_name(s).ok_or_else(|| {
+                crate::io::json_f64::non_finite_from_name(s).ok_or_else(|| {
                     self.error(
                         path,
                         snippet(v),

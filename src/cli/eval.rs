@@ -116,7 +116,7 @@ pub(super) fn gap_json(g: &flyonic::plan::gap::Gaps) -> serde_json::Value {
 
 /// The table's optimality-gap line.
 pub(super) fn gap_line(g: &flyonic::plan::gap::Gaps) -> String {
-    let c = |x: f64| flyonic::format::console(x, 4);
+    let c = |x: f64| flyonic::io::number_text::console(x, 4);
     let bound = match g.bounds.iter().flatten().next() {
         Some(b) if g.planned == 1 => format!("point-mass bound {b:.3} s"),
         _ => format!("point-mass bounds of {} courses", g.planned),
@@ -237,7 +237,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
                 "stochastic"
             }
         );
-        let c = |x: f64| flyonic::format::console(x, 4);
+        let c = |x: f64| flyonic::io::number_text::console(x, 4);
         println!("success rate          {}", c(m.success_rate));
         println!("avg velocity          {} m/s", c(m.avg_velocity));
         println!("avg completion time   {} s", c(m.avg_completion_time));

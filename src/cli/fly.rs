@@ -128,7 +128,7 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
     let reference = reference.map(|r| r.splits);
     let mut files = traj.write_files(&args.out)?;
     let splits_csv = args.out.join("splits.csv");
-    flyonic::cases::format::write_atomic(&splits_csv, &splits.to_csv(reference.as_ref()))?;
+    flyonic::io::write_atomic(&splits_csv, splits.to_csv(reference.as_ref()).as_bytes())?;
     files.push(splits_csv);
     let steps = traj.points.len() - 1;
     println!(

@@ -181,9 +181,9 @@ impl Trajectory {
     /// One CSV row per point: step, t, x, y, z, v_B, v_W, speed, ω_B, the attitude as a
     /// quaternion (q0, q1, q2, q3, scalar first) and as roll, pitch, yaw \[rad\] (see
     /// [`Trajectory::quaternion`], [`Trajectory::roll_pitch_yaw`] and `docs/frames.md`),
-    /// action…, reward, progress, off_path, reached. Numbers in [`crate::format::num`] form.
+    /// action…, reward, progress, off_path, reached. Numbers in [`crate::io::number_text::num`] form.
     pub fn to_csv(&self) -> String {
-        use crate::format::num;
+        use crate::io::number_text::num;
         let na = self.points.iter().map(|p| p.action.len()).max().unwrap_or(0);
         let mut s = String::from(
             "step,t,x,y,z,v_b_x,v_b_y,v_b_z,v_w_x,v_w_y,v_w_z,speed,omega_b_x,omega_b_y,omega_b_z,\

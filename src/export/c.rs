@@ -11,8 +11,8 @@
 //! not bit for bit.
 
 use super::{DenseLayer, ExportedPolicy};
+use crate::io::write_atomic;
 use crate::policy::{ActionSquash, Activation};
-use crate::trainer::checkpoint::write_atomic;
 use crate::Result;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};

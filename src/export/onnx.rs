@@ -12,8 +12,8 @@
 //! TensorProto, ValueInfoProto, TypeProto, TensorShapeProto, OperatorSetIdProto).
 
 use super::ExportedPolicy;
+use crate::io::write_atomic;
 use crate::policy::{ActionSquash, Activation};
-use crate::trainer::checkpoint::write_atomic;
 use crate::Result;
 use std::path::Path;
 

@@ -17,7 +17,7 @@
 //! the start of each phase after the first with a dashed vertical line labelled with its name.
 
 use super::line::{Band, LineChart, Marker, Series};
-use crate::trainer::checkpoint::write_atomic;
+use crate::io::write_atomic;
 use crate::trainer::metrics::{read_columns, EVAL_HEADER};
 use crate::Result;
 use std::path::Path;

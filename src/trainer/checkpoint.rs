@@ -29,18 +29,18 @@
 //! file and the tensor. Sizes declared by the embedded config are checked against the file before
 //! a network is built, so a damaged config cannot make `eval` or `fly` allocate a huge network.
 //!
-//! Files are written atomically: to `<name>.tmp` in the same directory, flushed to disk, then
-//! renamed over the target, so a crash or Ctrl-C never leaves a half-written checkpoint.
+//! Files are written atomically ([`crate::io::write_atomic`]), so a crash or Ctrl-C never leaves a
+//! half-written checkpoint.
 
 use super::config::{PolicyConfig, TrainConfig};
 use super::learner::Learner;
+use crate::io::write_atomic;
 use crate::policy::{ActorCritic, Adam, Policy, RunningMeanStd, TensorInfo};
 use crate::{Error, Result};
 use rand_chacha::ChaCha8Rng;
 use safetensors::{Dtype, SafeTensors};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Value of the `format` metadata key.
@@ -182,28 +182,6 @@ fn stored_shape<'a>(own: &'a [TensorInfo], t: &'a TensorInfo) -> &'a [usize] {
     own.iter()
         .find(|o| o.name == t.name)
         .map_or(&t.shape, |o| &o.shape)
-}
-
-/// Write `bytes` to `path` atomically (module docs).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    {
-        let mut f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        f.write_all(bytes).map_err(|e| Error::io(&tmp, e))?;
-        f.sync_all().map_err(|e| Error::io(&tmp, e))?;
-    }
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))?;
-    if let Ok(d) = std::fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
 }
 
 /// Save the learner, the current observations, the envs' state and the run's bookkeeping

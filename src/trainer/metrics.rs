@@ -58,10 +58,10 @@ pub fn header(base: &[&'static str], curriculum: bool) -> Vec<&'static str> {
     base.iter().chain(extra).copied().collect()
 }
 
-/// A number as written to CSV: [`crate::format::num`] (shortest round-trip digits, an exponent
+/// A number as written to CSV: [`crate::io::number_text::num`] (shortest round-trip digits, an exponent
 /// for very small and very large magnitudes, `NaN` for "no value").
 pub fn fmt_num(x: f64) -> String {
-    crate::format::num(x)
+    crate::io::number_text::num(x)
 }
 
 /// Training episodes that ended since the last row.
@@ -212,7 +212,7 @@ impl CsvLog {
                 kept.push('\n');
             }
         }
-        super::checkpoint::write_atomic(path, kept.as_bytes())?;
+        crate::io::write_atomic(path, kept.as_bytes())?;
         let f = std::fs::OpenOptions::new()
             .append(true)
             .open(path)

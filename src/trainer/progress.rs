@@ -5,7 +5,7 @@
 
 use super::evaluate::EvalMetrics;
 use super::run::{TrainObserver, TrainSummary};
-use crate::format::{console, rate};
+use crate::io::number_text::{console, rate};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 use std::path::Path;

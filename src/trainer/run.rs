@@ -41,7 +41,7 @@
 //!   loop: the checkpoint holds the state before the evaluation, marked as owing it, and `resume`
 //!   runs that evaluation first, so the CSV files stay those of an uninterrupted run.
 
-use super::checkpoint::{self, write_atomic, Checkpoint};
+use super::checkpoint::{self, Checkpoint};
 use super::config::{InitLoad, TrainConfig};
 use super::curriculum::{Advance, CurriculumState};
 use super::env_factory::EnvChoice;
@@ -51,7 +51,8 @@ use super::metrics::{self, eval_row, train_row, CsvLog, EpisodeAccumulator, EVAL
 use super::ppo::UpdateStats;
 use super::tensorboard::EventWriter;
 use crate::env::{EpisodeSummary, VecEnvironment};
-use crate::json_f64::Num;
+use crate::io::json_f64::Num;
+use crate::io::write_atomic;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::io::Write;

@@ -1,7 +1,7 @@
-//! `flyonic::format`: CSV numbers round-trip bit for bit and use an exponent only for very small
+//! `flyonic::io::number_text`: CSV numbers round-trip bit for bit and use an exponent only for very small
 //! and very large magnitudes; console numbers show `–` for NaN.
 
-use flyonic::format::{console, num, rate};
+use flyonic::io::number_text::{console, num, rate};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -6,7 +6,7 @@ use crate::env::actuation::ActuationState;
 use crate::env::course::{Course, CourseState, Projection};
 use crate::error::{Error, Result};
 use crate::integrate::RigidBodyState;
-use crate::json_f64::Num;
+use crate::io::json_f64::Num;
 use crate::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 

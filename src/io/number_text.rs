@@ -13,7 +13,7 @@
 /// bits of `x` for every non-NaN `x`).
 ///
 /// ```
-/// use flyonic::format::num;
+/// use flyonic::io::number_text::num;
 /// assert_eq!(num(-1.239e-18), "-1.239e-18");
 /// assert_eq!(num(0.5), "0.5");
 /// assert_eq!(num(123456.789), "123456.789");
