@@ -6,8 +6,8 @@
 //! (over components with `want ≠ 0`) and the failures, and lists each failing case with its first
 //! mismatching field.
 
-use super::eval::{Output, Outputs};
-use super::Function;
+use crate::cases::eval::{Output, Outputs};
+use crate::cases::Function;
 use std::fmt::Write as _;
 
 /// A tolerance `|got − want| ≤ atol + rtol·|want|`.

@@ -1,7 +1,7 @@
 //! Evaluation of a case with this crate's physics, and the typed outputs it produces.
 
-use super::input::CaseInput;
-use super::Function;
+use crate::cases::input::CaseInput;
+use crate::cases::Function;
 use crate::error::Result;
 use crate::integrate::{rigid_body_quaternion, rigid_body_simple};
 use crate::model::{add_wind, crazyflie_model, mc_model, vtol_model, Wrench};
@@ -147,7 +147,7 @@ pub fn evaluate(input: &CaseInput) -> Result<Outputs> {
             o.push("progress", Output::Real(path_progress(waypoints, &p)));
             o
         }
-        CaseInput::EnvRollout(c) => super::rollout::evaluate(c)?,
-        CaseInput::CrazyfliePidRollout(c) => super::pid_rollout::evaluate(c)?,
+        CaseInput::EnvRollout(c) => crate::cases::rollout::evaluate(c)?,
+        CaseInput::CrazyfliePidRollout(c) => crate::cases::pid_rollout::evaluate(c)?,
     })
 }

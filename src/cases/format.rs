@@ -2,7 +2,7 @@
 //! line and column and the case, and writing that keeps every field.
 //!
 //! `params`, `input` and `expected` are kept as JSON objects here, exactly as read; their typed
-//! meaning is extracted per case by [`super::input`]. Unknown fields (the format is extended by
+//! meaning is extracted per case by [`crate::cases::input`]. Unknown fields (the format is extended by
 //! adding fields) are kept in `extra` and written back.
 
 use crate::error::{Error, Result};
@@ -44,7 +44,7 @@ pub struct CaseFile {
 pub struct Case {
     /// Identifier, unique within its file.
     pub id: String,
-    /// The function name (`fn`), see [`super::Function`]; kept as text so unknown names survive.
+    /// The function name (`fn`), see [`crate::cases::Function`]; kept as text so unknown names survive.
     pub fn_name: String,
     /// `params` as written (absent ⇒ every default).
     pub params: Option<Map<String, Value>>,
@@ -431,7 +431,7 @@ fn parse_case(index: usize, v: Value) -> Result<Case> {
             return Err(Error::invalid(
                 name("fn"),
                 "(missing)",
-                format!("required (one of {})", super::Function::known_names()),
+                format!("required (one of {})", crate::cases::Function::known_names()),
             ))
         }
     };

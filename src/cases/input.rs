@@ -7,9 +7,9 @@
 //! list must have the length of the format, and unknown `params`/`input` keys are errors (a typo
 //! would otherwise silently select a default). Indices in messages are 0-based JSON positions.
 
-use super::eval::{Output, Outputs};
-use super::format::{snippet, type_name, Case};
-use super::{Function, Kind};
+use crate::cases::eval::{Output, Outputs};
+use crate::cases::format::{snippet, type_name, Case};
+use crate::cases::{Function, Kind};
 use crate::error::{Error, Result};
 use crate::integrate::{QuaternionOptions, QuaternionState, RigidBodyState, SimpleOptions, GRAVITY_W};
 use crate::model::Wrench;
@@ -389,10 +389,10 @@ pub enum CaseInput {
         /// `input.x_W`.
         x_w: Vec3,
     },
-    /// `env_rollout` (see [`super::rollout`]).
-    EnvRollout(Box<super::rollout::RolloutCase>),
-    /// `crazyflie_pid_rollout` (see [`super::pid_rollout`]).
-    CrazyfliePidRollout(Box<super::pid_rollout::PidRolloutCase>),
+    /// `env_rollout` (see [`crate::cases::rollout`]).
+    EnvRollout(Box<crate::cases::rollout::RolloutCase>),
+    /// `crazyflie_pid_rollout` (see [`crate::cases::pid_rollout`]).
+    CrazyfliePidRollout(Box<crate::cases::pid_rollout::PidRolloutCase>),
 }
 
 /// A case after typed extraction.
@@ -568,11 +568,11 @@ pub fn parse_input(case: &Case, function: Function) -> Result<CaseInput> {
                 x_w: input.vec3("x_W")?,
             })
         }
-        Function::EnvRollout => Ok(CaseInput::EnvRollout(Box::new(super::rollout::parse(
+        Function::EnvRollout => Ok(CaseInput::EnvRollout(Box::new(crate::cases::rollout::parse(
             &params, &input,
         )?))),
         Function::CrazyfliePidRollout => Ok(CaseInput::CrazyfliePidRollout(Box::new(
-            super::pid_rollout::parse(&case.id, &params, &input)?,
+            crate::cases::pid_rollout::parse(&case.id, &params, &input)?,
         ))),
     }
 }
@@ -590,7 +590,7 @@ fn output_names(f: Function) -> String {
 
 /// Extract the typed `expected` of case `case_id` for `function`: every key must be an output of
 /// the function and have its kind (see [`Function::outputs`]). Missing outputs are not an error
-/// here; [`super::compare::compare`] reports them.
+/// here; [`crate::cases::compare::compare`] reports them.
 pub fn parse_expected(case_id: &str, function: Function, map: &Map<String, Value>) -> Result<Outputs> {
     let fields = Fields::expected(case_id, map);
     let mut out = Outputs::new();

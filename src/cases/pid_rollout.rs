@@ -8,8 +8,8 @@
 //! `input`: `steps`, a list of objects with `R_W` (3 rows), `omega_B`, `v_B`, `x_W`, `x_des_W` and
 //! `dt` (> 0). `expected`: `motors` \[T\]\[4\] PWM.
 
-use super::eval::{Output, Outputs};
-use super::input::Fields;
+use crate::cases::eval::{Output, Outputs};
+use crate::cases::input::Fields;
 use crate::controller::{CascadeParams, CrazyflieCascade, RateFeedback};
 use crate::error::Result;
 use crate::integrate::RigidBodyState;

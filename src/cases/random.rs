@@ -11,9 +11,9 @@
 //! component; t ∈ U(0, 20) s; Δt = 0.025 s in half of the cases, else U(0.001, 0.05); waypoint
 //! paths of 2–6 points with segments of at least 0.5 m and x_W within about 2 m of them.
 
-use super::format::{Case, CaseFile};
-use super::input::BodySet;
-use super::Function;
+use crate::cases::format::{Case, CaseFile};
+use crate::cases::input::BodySet;
+use crate::cases::Function;
 use crate::params::{Coefficients, VtolParams};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -27,7 +27,7 @@ use serde_json::{json, Map, Value};
 /// ranges follow the set).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RandomOptions {
-    /// Also draw `env_rollout` cases ([`super::rollout::random_case`]).
+    /// Also draw `env_rollout` cases ([`crate::cases::rollout::random_case`]).
     pub include_rollouts: bool,
     /// `params.gravity` of every `rigid_body_simple` case; `None`: a mix of absent (the default
     /// −9.81), `[0, 0, 0]` and `[0, 0, −9.81]`. (`rigid_body_quaternion` cases never set it: the
@@ -202,10 +202,10 @@ fn random_case(f: Function, id: String, rng: &mut ChaCha8Rng, opt: &RandomOption
                 .collect();
             (None, obj(json!({ "waypoints": pts, "x_W": x })))
         }
-        Function::EnvRollout => super::rollout::random_case(rng, opt.gravity, opt.coefficients),
+        Function::EnvRollout => crate::cases::rollout::random_case(rng, opt.gravity, opt.coefficients),
         Function::CrazyfliePidRollout => (
             None,
-            super::pid_rollout::random_case(rng, |r| rotation_rows(&unit_quaternion(r))),
+            crate::cases::pid_rollout::random_case(rng, |r| rotation_rows(&unit_quaternion(r))),
         ),
     };
     let mut case = Case::new(id, f.name(), input);

@@ -10,8 +10,8 @@
 //! The quadrotor and 2D rollouts start at rest at the origin, the office one at its first point;
 //! N (and with it the time limit 3·N s) comes from the waypoint list.
 
-use super::eval::{Output, Outputs};
-use super::input::Fields;
+use crate::cases::eval::{Output, Outputs};
+use crate::cases::input::Fields;
 use crate::env::config::{EnvConfig, EnvKind, NextNextAfterLast, Phase};
 use crate::env::rollout::replay_actions;
 use crate::env::{make_env, RandomController};

@@ -1,9 +1,9 @@
 //! The Crazyflie firmware's cascaded PID controller as Flyonic ships it: position → body-frame
 //! velocity → ZYX Euler attitude (degrees) → body rates → legacy power distribution.
 
-use super::euler::euler_zyx;
-use super::mixing::power_distribution_legacy;
-use super::pid::{Pid, PidGains};
+use crate::controller::euler::euler_zyx;
+use crate::controller::mixing::power_distribution_legacy;
+use crate::controller::pid::{Pid, PidGains};
 use crate::error::{Error, Result};
 use crate::integrate::RigidBodyState;
 use crate::model::clamp;
@@ -110,7 +110,7 @@ impl CascadeParams {
     /// Gains tuned here for speed on the office track (corrected coefficients, gravity on,
     /// Δt = 0.025 s): the best of `flyonic tune-pid --evaluations 400 --seed 3` (seeded random
     /// search, `controller::tune`; 5.000 s lap with the look-ahead
-    /// [`TUNED_LOOKAHEAD`](super::preset::TUNED_LOOKAHEAD)). Rate feedback in deg/s, 59.6° tilt
+    /// [`TUNED_LOOKAHEAD`](crate::controller::preset::TUNED_LOOKAHEAD)). Rate feedback in deg/s, 59.6° tilt
     /// limit, 14.5 m/s velocity limit; the other loops as upstream.
     pub const fn tuned() -> Self {
         let mut p = CascadeParams::upstream();

@@ -1,7 +1,7 @@
 //! Named PID set-ups, as `flyonic fly --controller` and `flyonic eval --controller` take them.
 
-use super::crazyflie_cascade::CascadeParams;
-use super::waypoint_follower::PidController;
+use crate::controller::crazyflie_cascade::CascadeParams;
+use crate::controller::waypoint_follower::PidController;
 use crate::error::{Error, Result};
 
 /// A named gain set with its look-ahead.

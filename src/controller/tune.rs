@@ -1,9 +1,9 @@
 //! A seeded random search for speed: gain sets flown on one lap of an env (the office track),
-//! ranked by completion time. `flyonic tune-pid` runs it; [`super::CascadeParams::tuned`] is its
+//! ranked by completion time. `flyonic tune-pid` runs it; [`crate::controller::CascadeParams::tuned`] is its
 //! result.
 
-use super::crazyflie_cascade::{CascadeParams, RateFeedback};
-use super::waypoint_follower::PidController;
+use crate::controller::crazyflie_cascade::{CascadeParams, RateFeedback};
+use crate::controller::waypoint_follower::PidController;
 use crate::env::config::EnvConfig;
 use crate::env::{make_env, Controller, StepInfo};
 use crate::error::Result;

@@ -2,7 +2,7 @@
 //! set-point (the env switches to the next waypoint when this one is reached), an optional
 //! look-ahead, and PWM → raw action.
 
-use super::crazyflie_cascade::{CascadeParams, CrazyflieCascade};
+use crate::controller::crazyflie_cascade::{CascadeParams, CrazyflieCascade};
 use crate::env::observation::OBS_DIM_3D;
 use crate::env::quadrotor3d::PWM_PER_ACTION;
 use crate::env::{Controller, EpisodeSummary, VecEnvironment};

@@ -1,10 +1,10 @@
-//! The per-env state of the optional dynamics of [`super::dynamics`] (docs/environments.md): the
+//! The per-env state of the optional dynamics of [`crate::env::dynamics`] (docs/environments.md): the
 //! episode's drawn scales, the motor lag, the action delay line and the noise stream. An env
 //! without any of them has none of this state and steps exactly as the original.
 
-use super::config::EnvConfig;
-use super::dynamics::{MotorInput, Noise, Randomize, Scales};
-use super::waypoint_env::{Actuators, Vehicle};
+use crate::env::config::EnvConfig;
+use crate::env::dynamics::{MotorInput, Noise, Randomize, Scales};
+use crate::env::waypoint_env::{Actuators, Vehicle};
 use crate::integrate::{RigidBodyState, SimpleOptions};
 use crate::Vec3;
 use rand::{Rng, RngCore, SeedableRng};

@@ -1,10 +1,10 @@
 //! The single-environment interface, in Gymnasium's shape: `reset(rng) → obs`,
 //! `step(action) → {obs, reward, terminated, truncated, info}`, and queryable spaces.
 
-use super::config::{EnvConfig, EnvKind};
-use super::course::Course;
-use super::dynamics::Scales;
-use super::termination::EndReason;
+use crate::env::config::{EnvConfig, EnvKind};
+use crate::env::course::Course;
+use crate::env::dynamics::Scales;
+use crate::env::termination::EndReason;
 use crate::error::Result;
 use crate::integrate::RigidBodyState;
 use crate::Vec3;

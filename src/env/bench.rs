@@ -4,18 +4,18 @@
 //! nothing is hoisted out of the loop); episodes end on the time limit (480 steps) or earlier and
 //! are reset, so the reset cost (drawing a course) is included.
 
-use super::config::EnvConfig;
-use super::quadrotor3d::{Quadrotor, Quadrotor3d};
-use super::vec_env::{env_rng, VecEnv};
-use super::vector::{EpisodeSummary, VecEnvironment};
-use super::waypoint_env::Vehicle;
 use crate::bench::Throughput;
+use crate::env::config::EnvConfig;
+use crate::env::quadrotor3d::{Quadrotor, Quadrotor3d};
+use crate::env::vec_env::{env_rng, VecEnv};
+use crate::env::vector::{EpisodeSummary, VecEnvironment};
+use crate::env::waypoint_env::Vehicle;
 use crate::error::Result;
 use std::hint::black_box;
 use std::time::Instant;
 
 fn hover_actions(cfg: &EnvConfig) -> Result<f64> {
-    Ok(Quadrotor::from_config(cfg)?.hover_action(super::controller::gravity_magnitude(cfg)))
+    Ok(Quadrotor::from_config(cfg)?.hover_action(crate::env::controller::gravity_magnitude(cfg)))
 }
 
 /// Seven action patterns around hover, `d = j·0.002`, cycled through step by step.
@@ -27,10 +27,10 @@ fn patterns(base: f64) -> [[f64; 4]; 7] {
 }
 
 /// `steps` steps of one Quadrotor3d on the calling thread through the single-env path with its
-/// checks ([`super::Environment::step`]: action check, physics, waypoint test, progress,
+/// checks ([`crate::env::Environment::step`]: action check, physics, waypoint test, progress,
 /// observation, termination, reward, info), resetting when an episode ends.
 pub fn quadrotor3d_single(cfg: &EnvConfig, steps: u64) -> Result<Throughput> {
-    use super::api::Environment;
+    use crate::env::api::Environment;
     let mut env = Quadrotor3d::new(cfg)?;
     let mut rng = env_rng(0, 0);
     let pat = patterns(hover_actions(cfg)?);

@@ -30,9 +30,9 @@
 //! position = [0.0, 0.0, 0.0]   # or "first_waypoint"
 //! ```
 
-use super::dynamics::{Delay, Motor, Noise, Randomize};
-use super::reference_starts::ReferenceStarts;
-use super::reward::WaypointBonus;
+use crate::env::dynamics::{Delay, Motor, Noise, Randomize};
+use crate::env::reference_starts::ReferenceStarts;
+use crate::env::reward::WaypointBonus;
 use crate::error::{Error, Result};
 use crate::integrate::{RotationCoefficients, GRAVITY_W};
 use crate::params::Coefficients;
@@ -528,7 +528,7 @@ pub struct EnvConfig {
     #[serde(default)]
     pub rotation_coefficients: RotationCoefficients,
     /// Reward shaping, off by default (0; the original has no such term): subtracted once from the
-    /// reward of the step that ends an episode by a failure ([`super::EndReason::is_failure`]:
+    /// reward of the step that ends an episode by a failure ([`crate::env::EndReason::is_failure`]:
     /// `body_rate`, `speed`, `crashed`, `off_path`, `non_finite`, `invalid_action`), never for
     /// success or the time limit. `≥ 0`.
     pub crash_penalty: f64,
@@ -823,7 +823,7 @@ impl EnvConfig {
                 crate::error::ensure_finite(&format!("initial.rotation[{i}][{j}]"), *v)?;
             }
         }
-        super::dynamics::validate(
+        crate::env::dynamics::validate(
             self.env,
             self.randomize.as_ref(),
             self.noise.as_ref(),

@@ -1,10 +1,10 @@
 //! Controllers that fly an environment: the interface a trained policy implements too.
 
-use super::api::BoxSpace;
-use super::config::EnvConfig;
-use super::quadrotor3d::Quadrotor;
-use super::vtol2d::PlanarTailsitter;
-use super::waypoint_env::Vehicle;
+use crate::env::api::BoxSpace;
+use crate::env::config::EnvConfig;
+use crate::env::quadrotor3d::Quadrotor;
+use crate::env::vtol2d::PlanarTailsitter;
+use crate::env::waypoint_env::Vehicle;
 use crate::error::Result;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -2,7 +2,7 @@
 //! the projection/progress of docs/paths.md, with everything that does not depend on the position
 //! precomputed at reset so that a step allocates nothing.
 
-use super::config::FinalLookahead;
+use crate::env::config::FinalLookahead;
 use crate::error::{Error, Result};
 use crate::path::check_waypoints;
 use crate::Vec3;

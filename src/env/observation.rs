@@ -1,8 +1,8 @@
 //! Observation layouts (docs/environments.md, Observation). Both are written in place into the environment's
 //! buffer, so entries that the original stops refreshing keep their previous values.
 
-use super::config::{NextNextAfterLast, VelocityFrame};
-use super::course::Course;
+use crate::env::config::{NextNextAfterLast, VelocityFrame};
+use crate::env::course::Course;
 use crate::integrate::RigidBodyState;
 
 /// Length of the 3D observation.

@@ -3,12 +3,12 @@
 //! Step: `pwm = 22000·a` (raw, unclipped), `crazyflie_model(pwm)`, `rigid_body_simple` with the
 //! Crazyflie body; 21 observations; episode ends below z = −1 m; fall penalty below z = 0.
 
-use super::api::BoxSpace;
-use super::config::{EnvConfig, EnvKind, NextNextAfterLast};
-use super::course::Course;
-use super::dynamics::{MotorInput, Scales};
-use super::observation::{self, OBS_DIM_3D};
-use super::waypoint_env::{expect_kind, Actuators, ObsLayout, Vehicle, WaypointEnv};
+use crate::env::api::BoxSpace;
+use crate::env::config::{EnvConfig, EnvKind, NextNextAfterLast};
+use crate::env::course::Course;
+use crate::env::dynamics::{MotorInput, Scales};
+use crate::env::observation::{self, OBS_DIM_3D};
+use crate::env::waypoint_env::{expect_kind, Actuators, ObsLayout, Vehicle, WaypointEnv};
 use crate::error::Result;
 use crate::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
 use crate::model::{crazyflie_model, crazyflie_wrench, rotor_thrust};

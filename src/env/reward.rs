@@ -1,7 +1,7 @@
 //! The reward of docs/environments.md, as coded in every original environment (the paper's text differs; see
 //! `docs/environments.md`).
 
-use super::config::{Phase, PhaseParams};
+use crate::env::config::{Phase, PhaseParams};
 use serde::{Deserialize, Serialize};
 
 /// Weight of the progress term, `k_p = 5·s` (slow) or `5·s / L` (fast).

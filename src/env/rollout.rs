@@ -1,10 +1,10 @@
 //! Whole episodes: flying a controller and recording the trajectory (`flyonic fly`), and
 //! replaying a fixed action list (`env_rollout` cases).
 
-use super::api::Environment;
-use super::config::EnvKind;
-use super::controller::Controller;
-use super::termination::EndReason;
+use crate::env::api::Environment;
+use crate::env::config::EnvKind;
+use crate::env::controller::Controller;
+use crate::env::termination::EndReason;
 use crate::error::{Error, Result};
 use crate::Vec3;
 use rand::RngCore;

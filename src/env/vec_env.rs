@@ -18,11 +18,11 @@
 //! it), its RNG stream and its episode in progress ([`WaypointEnv`]'s saved episode), so that
 //! `flyonic train --resume` continues bit for bit, with any thread count.
 
-use super::api::{Environment, StepInfo};
-use super::config::EnvConfig;
-use super::termination::EndReason;
-use super::vector::{EpisodeSummary, VecEnvironment};
-use super::waypoint_env::{EpisodeState, Vehicle, WaypointEnv};
+use crate::env::api::{Environment, StepInfo};
+use crate::env::config::EnvConfig;
+use crate::env::termination::EndReason;
+use crate::env::vector::{EpisodeSummary, VecEnvironment};
+use crate::env::waypoint_env::{EpisodeState, Vehicle, WaypointEnv};
 use crate::error::{Error, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -31,7 +31,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 
-/// [`make_vec_env`](super::make_vec_env) uses at most `n_envs / MIN_ENVS_PER_THREAD` threads:
+/// [`make_vec_env`](crate::env::make_vec_env) uses at most `n_envs / MIN_ENVS_PER_THREAD` threads:
 /// below that the hand-off between threads costs more than the stepping it shares.
 pub const MIN_ENVS_PER_THREAD: usize = 64;
 
@@ -475,7 +475,7 @@ impl<V: Vehicle> VecEnv<V> {
 
     /// The env kind's name (every env has the same config).
     fn kind_name(&self) -> &'static str {
-        use super::api::Environment;
+        use crate::env::api::Environment;
         self.local.slots[0].env.config().env.name()
     }
 

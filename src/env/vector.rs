@@ -6,7 +6,7 @@
 /// its action `actions[i*action_dim..(i+1)*action_dim]`. Implementations must not allocate in
 /// [`VecEnvironment::step`] and must never write a non-finite observation: an env whose state or
 /// action becomes non-finite ends its episode (`done = true`) and is reset. (The exception is
-/// [`VecEnv`](super::VecEnv)'s opt-in next-step auto-reset, [`AutoReset::NextStep`](super::AutoReset),
+/// [`VecEnv`](crate::env::VecEnv)'s opt-in next-step auto-reset, [`AutoReset::NextStep`](crate::env::AutoReset),
 /// whose ending step leaves the final observation in `obs`, non-finite if the state became so.)
 pub trait VecEnvironment {
     /// Number of environments N.

@@ -4,12 +4,12 @@
 //! restriction (docs/environments.md, The 2D restriction), then `rigid_body_simple`; 11 observations;
 //! episode ends below z = −5 m; fall penalty below z = −2 m; body-rate penalty `|ω_z|`.
 
-use super::api::BoxSpace;
-use super::config::{EnvConfig, EnvKind, NextNextAfterLast};
-use super::course::Course;
-use super::dynamics::{MotorInput, Scales};
-use super::observation::{self, OBS_DIM_2D};
-use super::waypoint_env::{expect_kind, Actuators, ObsLayout, Vehicle, WaypointEnv};
+use crate::env::api::BoxSpace;
+use crate::env::config::{EnvConfig, EnvKind, NextNextAfterLast};
+use crate::env::course::Course;
+use crate::env::dynamics::{MotorInput, Scales};
+use crate::env::observation::{self, OBS_DIM_2D};
+use crate::env::waypoint_env::{expect_kind, Actuators, ObsLayout, Vehicle, WaypointEnv};
 use crate::error::Result;
 use crate::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
 use crate::model::{add_wind, clamp_actuators, vtol_wrench};

@@ -2,14 +2,16 @@
 //! order, observation, termination and reward of docs/environments.md. The vehicle
 //! (force model, planar restriction, observation layout, thresholds) is the type parameter.
 
-use super::actuation::Actuation;
-use super::api::{BoxSpace, EnvSpec, Environment, Step, StepInfo};
-use super::config::{EnvConfig, EnvKind, NextNextAfterLast, StartPosition, VelocityFrame, WaypointSource};
-use super::course::{Course, Projection};
-use super::dynamics::{MotorInput, Scales};
-use super::reference_starts::LapState;
-use super::reward::{self, RewardInputs, RewardParams};
-use super::termination::{self, EndReason, Limits, TerminationInputs};
+use crate::env::actuation::Actuation;
+use crate::env::api::{BoxSpace, EnvSpec, Environment, Step, StepInfo};
+use crate::env::config::{
+    EnvConfig, EnvKind, NextNextAfterLast, StartPosition, VelocityFrame, WaypointSource,
+};
+use crate::env::course::{Course, Projection};
+use crate::env::dynamics::{MotorInput, Scales};
+use crate::env::reference_starts::LapState;
+use crate::env::reward::{self, RewardInputs, RewardParams};
+use crate::env::termination::{self, EndReason, Limits, TerminationInputs};
 use crate::error::{Error, Result};
 use crate::integrate::{RigidBodyState, SimpleOptions};
 use crate::Vec3;
@@ -139,7 +141,7 @@ impl StepOutcome {
 const MAX_DRAWS: usize = 16;
 
 /// The environment, generic over its vehicle. Use the aliases
-/// [`Quadrotor3d`](super::Quadrotor3d) and [`Vtol2d`](super::Vtol2d).
+/// [`Quadrotor3d`](crate::env::Quadrotor3d) and [`Vtol2d`](crate::env::Vtol2d).
 #[derive(Debug, Clone)]
 pub struct WaypointEnv<V: Vehicle> {
     vehicle: V,
@@ -173,7 +175,7 @@ pub struct WaypointEnv<V: Vehicle> {
 
 /// Write the observation of state `s`: the vehicle's layout ([`Vehicle::observe`]), then, with
 /// `velocity_frame = "world"`, the velocity entries in the world frame
-/// ([`super::observation::write_world_velocity`]; config validation keeps it to the quadrotors).
+/// ([`crate::env::observation::write_world_velocity`]; config validation keeps it to the quadrotors).
 #[inline]
 fn observe<V: Vehicle>(
     obs: &mut [f64],
@@ -184,7 +186,7 @@ fn observe<V: Vehicle>(
 ) {
     V::observe(obs, s, course, after_last);
     if frame == VelocityFrame::World {
-        super::observation::write_world_velocity(&mut obs[V::OBS_LAYOUT.velocity], s);
+        crate::env::observation::write_world_velocity(&mut obs[V::OBS_LAYOUT.velocity], s);
     }
 }
 
@@ -270,7 +272,7 @@ impl<V: Vehicle> WaypointEnv<V> {
         Ok(env)
     }
 
-    /// Fly `actions` (a lap, as read by [`super::reference_starts::ReferenceStarts::read_actions`]) from the start on
+    /// Fly `actions` (a lap, as read by [`crate::env::reference_starts::ReferenceStarts::read_actions`]) from the start on
     /// the fixed course, calling `visit(env, k)` before each step k, up to the step that
     /// completes the course; the env is left after that step. Errors, named under `field` and
     /// quoting `file`, when the course is not fixed, an action applied is not finite, or the lap
@@ -659,8 +661,8 @@ impl<V: Vehicle> Environment for WaypointEnv<V> {
             observation_space: BoxSpace::unbounded(V::OBS_DIM),
             action_space: declared,
             effective_action_space: effective,
-            observation_names: if V::OBS_DIM == super::observation::OBS_DIM_3D {
-                super::observation::names_3d(self.cfg.lookahead_targets, self.cfg.velocity_frame)
+            observation_names: if V::OBS_DIM == crate::env::observation::OBS_DIM_3D {
+                crate::env::observation::names_3d(self.cfg.lookahead_targets, self.cfg.velocity_frame)
             } else {
                 V::OBS_NAMES
             },

@@ -10,7 +10,7 @@
 //! time; the Rust path sums in 8-lane blocks, so results agree to rounding (~1e-7 relative),
 //! not bit for bit.
 
-use super::{DenseLayer, ExportedPolicy};
+use crate::export::{DenseLayer, ExportedPolicy};
 use crate::io::write_atomic;
 use crate::policy::{ActionSquash, Activation};
 use crate::Result;

@@ -11,7 +11,7 @@
 //! Field numbers are those of `onnx.proto` (ModelProto, GraphProto, NodeProto, AttributeProto,
 //! TensorProto, ValueInfoProto, TypeProto, TensorShapeProto, OperatorSetIdProto).
 
-use super::ExportedPolicy;
+use crate::export::ExportedPolicy;
 use crate::io::write_atomic;
 use crate::policy::{ActionSquash, Activation};
 use crate::Result;

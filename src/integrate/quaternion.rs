@@ -1,7 +1,7 @@
 //! `rigid_body_quaternion`: explicit Euler in the body frame with a quaternion attitude
 //! (docs/integrators.md). Used by no RL environment.
 
-use super::{rotation_damping_torque, GRAVITY_W};
+use crate::integrate::{rotation_damping_torque, GRAVITY_W};
 use crate::model::Wrench;
 use crate::params::Body;
 use crate::rotation::Quaternion;

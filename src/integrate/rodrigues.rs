@@ -1,12 +1,12 @@
-//! Rodrigues' formula for the rotation update of [`super::rigid_body_simple`]:
+//! Rodrigues' formula for the rotation update of [`crate::integrate::rigid_body_simple`]:
 //! `exp([Ω]×) = I + S·a + S²·b` with `S = [Ω]×`, `n = ‖Ω‖`, `a = sin n / n`, `b = (1 − cos n)/n²`,
 //! and the two ways of evaluating `a` and `b`.
 
-use super::sincos::{rodrigues_series, sincos, SERIES_MAX_Z};
+use crate::integrate::sincos::{rodrigues_series, sincos, SERIES_MAX_Z};
 use crate::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
-/// How [`super::rigid_body_simple`] evaluates `a = sin n / n` and `b = (1 − cos n)/n²` from
+/// How [`crate::integrate::rigid_body_simple`] evaluates `a = sin n / n` and `b = (1 − cos n)/n²` from
 /// `z = n² = ‖Ω_W‖²`. Both are the original's formula; they differ only in rounding, by at most a
 /// few units in the last place of `R1`'s entries (`tests/suite/rotation_coefficients.rs`), far inside
 /// the parity tolerances. Env config key `rotation_coefficients`.

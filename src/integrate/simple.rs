@@ -1,8 +1,8 @@
 //! `rigid_body_simple`: semi-implicit Euler for translation, Lie-group (Rodrigues) update for the
 //! rotation matrix (docs/integrators.md). Used by every RL environment.
 
-use super::rodrigues::{rodrigues_coefficients, rodrigues_matrix, RotationCoefficients};
-use super::{rotation_damping_torque, GRAVITY_W};
+use crate::integrate::rodrigues::{rodrigues_coefficients, rodrigues_matrix, RotationCoefficients};
+use crate::integrate::{rotation_damping_torque, GRAVITY_W};
 use crate::model::Wrench;
 use crate::params::Body;
 use crate::rotation::orthonormalize;

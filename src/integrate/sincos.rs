@@ -1,5 +1,5 @@
 //! FreeBSD msun's sin/cos kernel polynomials, inlined into the integrator's rotation update, used
-//! two ways (see [`super::RotationCoefficients`]):
+//! two ways (see [`crate::integrate::RotationCoefficients`]):
 //!
 //! * [`rodrigues_series`] (the default): `sin n / n` and `(1 − cos n)/n²` straight from `z = n²`. The
 //!   kernels are `sin n = n + z·n·(S1 + z·r_s(z))` and `cos n = 1 − z/2 + z·r_c(z)`, so
@@ -94,7 +94,7 @@ pub(crate) fn sincos(n: f64) -> (f64, f64) {
 
 #[cfg(test)]
 mod tests {
-    use super::sincos;
+    use crate::integrate::sincos::sincos;
     use rand::{Rng, SeedableRng};
 
     fn same(n: f64) {

@@ -1,13 +1,13 @@
 //! Crazyflie 2.0 quadrotor, `crazyflie_model` (docs/models.md; Förster 2015 system identification).
 
-use super::Wrench;
+use crate::model::Wrench;
 use crate::params::ThrustCoefficients;
 use crate::Vec3;
 
 /// Thrust of one motor for a PWM command: `p = clamp(pwm, 0, pwm_max)`, `T = a·p² + b·p + c` \[N\].
 #[inline(always)]
 pub fn rotor_thrust(pwm: f64, k: &ThrustCoefficients) -> f64 {
-    let p = super::clamp(pwm, 0.0, k.pwm_max);
+    let p = crate::model::clamp(pwm, 0.0, k.pwm_max);
     k.a * (p * p) + k.b * p + k.c
 }
 

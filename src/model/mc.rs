@@ -1,6 +1,6 @@
 //! Simplified "brett" VTOL3 model, `MC_model` (docs/models.md). Used by no environment.
 
-use super::Wrench;
+use crate::model::Wrench;
 use crate::params::McParams;
 use crate::Vec3;
 

@@ -4,7 +4,7 @@
 //! The body frame is FRD with `x_B` the thrust direction. [Quirk, kept] The angle of attack,
 //! airspeed and flap airspeeds use `v_B[3]` (z_B), not `v_B[2]`.
 
-use super::Wrench;
+use crate::model::Wrench;
 use crate::params::VtolParams;
 use crate::Vec3;
 
@@ -31,8 +31,8 @@ impl Airflow {
 /// Actuator limits: `f = max(f_min, min(f, f_max))` for both rotors, `δ = max(δ_min, min(δ, δ_max))`
 /// for both flaps.
 pub fn clamp_actuators(actions: &[f64; 4], p: &VtolParams) -> [f64; 4] {
-    let f = |x: f64| super::clamp(x, p.f_min, p.f_max);
-    let d = |x: f64| super::clamp(x, p.delta_min, p.delta_max);
+    let f = |x: f64| crate::model::clamp(x, p.f_min, p.f_max);
+    let d = |x: f64| crate::model::clamp(x, p.delta_min, p.delta_max);
     [f(actions[0]), f(actions[1]), d(actions[2]), d(actions[3])]
 }
 
@@ -88,7 +88,7 @@ pub fn propeller_force_model(a: &[f64; 4]) -> Vec3 {
 
 /// Body wrench of the tailsitter: clamp the actuators, then
 /// `τ_B = aerodynamic_torque + propeller_torque`, `F_B = aerodynamic_force + propeller_force`.
-/// `v_b` is the wind-corrected body velocity (see [`super::add_wind`]).
+/// `v_b` is the wind-corrected body velocity (see [`crate::model::add_wind`]).
 pub fn vtol_model(v_b: &Vec3, actions: &[f64; 4], p: &VtolParams) -> Wrench {
     vtol_wrench(v_b, &clamp_actuators(actions, p), p)
 }

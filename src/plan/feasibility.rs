@@ -26,7 +26,7 @@
 //! The passages are feasible for `r_tol` when `P < r_tol` and certainly infeasible when
 //! `D > r_tol`. `K ũ` and `Kᵀλ` are two running sums, O(n) each; nothing allocates per iteration.
 
-use super::model::{CourseProblem, PointMass};
+use crate::plan::model::{CourseProblem, PointMass};
 use crate::Vec3;
 
 /// What one solve established about `r*`.

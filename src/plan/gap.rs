@@ -1,9 +1,9 @@
 //! The optimality gap of `flyonic eval`: each successful episode's completion time over the
 //! point-mass bound of its course (docs/planning.md, The optimality gap).
 
-use super::{plan, CourseProblem, PointMass, SearchOptions};
 use crate::env::{env_rng, make_env, EnvConfig, EpisodeSummary};
 use crate::error::{Error, Result};
+use crate::plan::{plan, CourseProblem, PointMass, SearchOptions};
 use crate::Vec3;
 
 /// The courses `flyonic eval` flies with a vector env of `cfg`, `n_envs` envs and `seed`, in the

@@ -6,9 +6,9 @@
 //! steps are improved by a pattern search on the inner solver's `r*`: move one `j_m` by ±δ while
 //! that lowers `r*`, halve δ when no move helps, stop at δ = 1 or as soon as `r* < r_tol`.
 
-use super::feasibility::{Bounds, Feasibility};
-use super::model::{CourseProblem, PointMass};
 use crate::error::{Error, Result};
+use crate::plan::feasibility::{Bounds, Feasibility};
+use crate::plan::model::{CourseProblem, PointMass};
 use crate::Vec3;
 
 /// Limits of the search.

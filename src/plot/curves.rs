@@ -16,8 +16,8 @@
 //! young run shows curves before its evaluations do. In a run with a curriculum every chart marks
 //! the start of each phase after the first with a dashed vertical line labelled with its name.
 
-use super::line::{Band, LineChart, Marker, Series};
 use crate::io::write_atomic;
+use crate::plot::line::{Band, LineChart, Marker, Series};
 use crate::trainer::metrics::{read_columns, EVAL_HEADER};
 use crate::Result;
 use std::path::Path;

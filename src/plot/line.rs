@@ -5,7 +5,7 @@
 //! [`LineChart::empty_note`]. A series may carry a band (a confidence interval), drawn as a
 //! translucent polygon behind its line.
 
-use super::{escape, nice_ticks, tick_labels};
+use crate::plot::{escape, nice_ticks, tick_labels};
 use std::fmt::Write as _;
 
 /// A shaded interval around a series.

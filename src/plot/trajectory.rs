@@ -10,10 +10,10 @@
 //! least a quarter of the horizontal one (four times the flown height range, at least 1 m), and
 //! the title states the vertical exaggeration when that stretches z.
 
-use super::line::{LineChart, Series, COLORS};
-use super::{escape, nice_ticks, tick_labels};
 use crate::env::config::EnvKind;
 use crate::env::rollout::{Trajectory, TrajectoryPoint};
+use crate::plot::line::{LineChart, Series, COLORS};
+use crate::plot::{escape, nice_ticks, tick_labels};
 use std::fmt::Write as _;
 
 const PANEL: f64 = 360.0;

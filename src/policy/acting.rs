@@ -7,10 +7,10 @@
 //! the PPO ratio, and for clipping the env-side clip is outside the policy (CleanRL's choice).
 //! Random draws go env by env, action dimension fastest (Julia's column-major `na × N` order).
 
-use super::actor_critic::ActorCritic;
-use super::gaussian::{log_prob, standard_normals};
-use super::mlp::MlpWorkspace;
-use super::obs_norm::RunningMeanStd;
+use crate::policy::actor_critic::ActorCritic;
+use crate::policy::gaussian::{log_prob, standard_normals};
+use crate::policy::mlp::MlpWorkspace;
+use crate::policy::obs_norm::RunningMeanStd;
 use crate::{Error, Result};
 use rand::Rng;
 use serde::{Deserialize, Serialize};

@@ -16,8 +16,8 @@
 //! `actor.log_std.bias` (or `actor.log_std` `[n_a]` when state-independent),
 //! `critic.trunk.{i}.weight`, `critic.trunk.{i}.bias`, `critic.out.weight`, `critic.out.bias`.
 
-use super::mlp::{Activation, Mlp};
-use super::scalar::Real;
+use crate::policy::mlp::{Activation, Mlp};
+use crate::policy::scalar::Real;
 use crate::{Error, Result};
 use rand::Rng;
 use serde::{Deserialize, Serialize};

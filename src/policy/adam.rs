@@ -12,7 +12,7 @@
 //! moments are stored in the parameter type (f32) while each expression is evaluated in f64
 //! (`β`, `ε`, `η` are Float64 in Flux, so the broadcasts promote and round on store).
 
-use super::scalar::Real;
+use crate::policy::scalar::Real;
 
 /// ADAM state for one flat parameter vector.
 #[derive(Clone, Debug, PartialEq)]

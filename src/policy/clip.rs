@@ -4,7 +4,7 @@
 //! `c ≤ ‖g‖` every gradient is multiplied by `c / max(c, ‖g‖) = c/‖g‖`. The norm before clipping is
 //! returned (logged as `grad_norm`).
 
-use super::scalar::Real;
+use crate::policy::scalar::Real;
 
 /// Clip `grads` in place to global norm `max_norm`; returns the norm before clipping.
 /// A non-finite norm leaves the gradients untouched (the caller decides what to do).

@@ -14,7 +14,7 @@
 //! four lines, consumes exactly two `f64` uniforms per pair of normals, and its output does not
 //! depend on a third crate's algorithm choice, so seeded runs stay reproducible across upgrades.
 
-use super::scalar::Real;
+use crate::policy::scalar::Real;
 use rand::Rng;
 
 /// `½ ln 2π`.

@@ -10,7 +10,7 @@
 //! slice, so an actor, a critic and their optimiser state can share one flat vector. Each layer's
 //! weight is stored before its bias: `W_0, b_0, W_1, b_1, …`.
 
-use super::scalar::{gemm_ab, gemm_abt, gemm_atb, Real};
+use crate::policy::scalar::{gemm_ab, gemm_abt, gemm_atb, Real};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -136,7 +136,7 @@ impl Mlp {
 
     /// As [`Mlp::init_glorot`], but the last layer `[out × in]` is `heads` separate
     /// `Dense(in, out/heads)` layers stacked row-wise (the fused `μ`/`logσ` head of
-    /// [`super::ActorCritic`]): block `k` (rows `k·out/heads .. (k+1)·out/heads`) is drawn whole,
+    /// [`crate::policy::ActorCritic`]): block `k` (rows `k·out/heads .. (k+1)·out/heads`) is drawn whole,
     /// column-major, before block `k + 1`, each with its own bound `√(24/(in + out/heads))·½`.
     ///
     /// # Panics

@@ -6,7 +6,7 @@
 //! `σ'² = (σ² n + σ_b² n_b + δ² n n_b/n')/n'`, starting from `μ = 0`, `σ² = 1`, `n = 10⁻⁴`.
 //! An observation is fed to the networks as `clip((x − μ)/√(σ² + 10⁻⁸), −10, 10)`.
 
-use super::scalar::Real;
+use crate::policy::scalar::Real;
 use serde::{Deserialize, Serialize};
 
 /// Clip applied after normalisation.

@@ -5,9 +5,9 @@
 //! ending in an update), after a warm-up rollout; periodic evaluation and checkpoint writing are
 //! not included (with the paper's schedule they cost < 1 % of the time).
 
-use super::config::TrainConfig;
-use super::env_factory::EnvChoice;
-use super::learner::{Learner, PhaseTimes};
+use crate::trainer::config::TrainConfig;
+use crate::trainer::env_factory::EnvChoice;
+use crate::trainer::learner::{Learner, PhaseTimes};
 use crate::Result;
 use std::time::Instant;
 
@@ -155,16 +155,16 @@ impl std::fmt::Display for NetBenchReport {
 
 /// Time the network passes for an `obs_dim → hidden → action_dim` actor-critic.
 pub fn bench_networks(obs_dim: usize, action_dim: usize, hidden: &[usize]) -> Result<NetBenchReport> {
-    use super::ppo::{loss_and_grad, Batch, LossParams, LossWorkspace};
     use crate::policy::{Acting, ActionSquash, ActorCritic, Adam};
+    use crate::trainer::ppo::{loss_and_grad, Batch, LossParams, LossWorkspace};
     use rand::Rng;
     let mut cfg = TrainConfig::default();
     cfg.policy.hidden = hidden.to_vec();
     let net = ActorCritic::<f32>::new(
         &cfg.network_spec(obs_dim, action_dim),
-        &mut super::learner::stream(1, 0),
+        &mut crate::trainer::learner::stream(1, 0),
     )?;
-    let mut rng = super::learner::stream(2, 0);
+    let mut rng = crate::trainer::learner::stream(2, 0);
     let rows = 2048;
     let obs: Vec<f64> = (0..rows * obs_dim).map(|_| rng.random_range(-1.0..1.0)).collect();
     let mut acting = Acting::new(&net, 8);

@@ -32,10 +32,10 @@
 //! Files are written atomically ([`crate::io::write_atomic`]), so a crash or Ctrl-C never leaves a
 //! half-written checkpoint.
 
-use super::config::{PolicyConfig, TrainConfig};
-use super::learner::Learner;
 use crate::io::write_atomic;
 use crate::policy::{ActorCritic, Adam, Policy, RunningMeanStd, TensorInfo};
+use crate::trainer::config::{PolicyConfig, TrainConfig};
+use crate::trainer::learner::Learner;
 use crate::{Error, Result};
 use rand_chacha::ChaCha8Rng;
 use safetensors::{Dtype, SafeTensors};

@@ -30,14 +30,14 @@
 //! episodes = 200
 //! env = { r_tol = 0.3 }        # optional: evaluate on another env (default: the training env)
 //!
-//! [[curriculum.phase]]         # optional: phases run in order (super::curriculum)
+//! [[curriculum.phase]]         # optional: phases run in order (crate::trainer::curriculum)
 //! name = "slow"
 //! steps = 500_000
 //! ```
 
-use super::curriculum::Curriculum;
-use super::imitation::ImitationConfig;
 use crate::policy::{Activation, ActorCriticSpec, LogStdMode};
+use crate::trainer::curriculum::Curriculum;
+use crate::trainer::imitation::ImitationConfig;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -111,12 +111,12 @@ pub struct TrainConfig {
     pub train: RunConfig,
     /// Periodic evaluation (docs/training.md, Evaluation protocol).
     pub eval: EvalConfig,
-    /// Phases run in order in one run ([`super::curriculum`]; default: none, one phase of the
+    /// Phases run in order in one run ([`crate::trainer::curriculum`]; default: none, one phase of the
     /// config as it is).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub curriculum: Option<Curriculum>,
     /// A behaviour-cloning term towards a recorded lap added to the PPO loss
-    /// ([`super::imitation`]; default: none).
+    /// ([`crate::trainer::imitation`]; default: none).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub imitation: Option<ImitationConfig>,
 }

@@ -1,10 +1,10 @@
 //! A trained policy as an [`env::Controller`](crate::env::Controller), for `flyonic fly
 //! --controller POLICY`.
 
-use super::checkpoint::{load_policy, LoadedPolicy};
-use super::learner::{stream, STREAM_EVAL};
 use crate::env::Controller;
 use crate::policy::Policy;
+use crate::trainer::checkpoint::{load_policy, LoadedPolicy};
+use crate::trainer::learner::{stream, STREAM_EVAL};
 use crate::Result;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;

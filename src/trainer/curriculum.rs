@@ -27,8 +27,8 @@
 //! and shuffling streams, the rollout in progress dropped, so its first update comes after
 //! `ppo.rollout_steps + 1` vector steps of the phase.
 
-use super::config::TrainConfig;
-use super::env_factory::EnvChoice;
+use crate::trainer::config::TrainConfig;
+use crate::trainer::env_factory::EnvChoice;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -402,14 +402,14 @@ impl TrainConfig {
             }
             if let Some(o) = p.ppo {
                 if let Some(lr) = o.lr {
-                    super::config::in_range(&f("ppo.lr"), lr, 1e-12, 10.0)?;
+                    crate::trainer::config::in_range(&f("ppo.lr"), lr, 1e-12, 10.0)?;
                 }
                 if let Some(w) = o.entropy_weight {
-                    super::config::in_range(&f("ppo.entropy_weight"), w, 0.0, 1e6)?;
+                    crate::trainer::config::in_range(&f("ppo.entropy_weight"), w, 0.0, 1e6)?;
                 }
                 for (key, v) in [("ppo.gamma", o.gamma), ("ppo.gae_lambda", o.gae_lambda)] {
                     if let Some(v) = v {
-                        super::config::in_range(&f(key), v, 0.0, 1.0)?;
+                        crate::trainer::config::in_range(&f(key), v, 0.0, 1.0)?;
                     }
                 }
             }

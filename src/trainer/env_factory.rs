@@ -2,12 +2,12 @@
 //!
 //! `env = "quadrotor3d" | "vtol2d" | "office"` goes to the flight environments of
 //! [`crate::env`] (the rest of the table is an [`EnvConfig`] file, merged onto that kind's
-//! faithful defaults); `env = "point_mass"` is the toy task of [`super::toy_env`]. A new
+//! faithful defaults); `env = "point_mass"` is the toy task of [`crate::trainer::toy_env`]. A new
 //! environment is one more arm in [`EnvChoice::parse`] and in the two `make_*` functions.
 
-use super::course_env::CourseVecEnv;
-use super::toy_env::{PointMassConfig, PointMassVec};
 use crate::env::{make_env, EnvConfig, VecEnvironment};
+use crate::trainer::course_env::CourseVecEnv;
+use crate::trainer::toy_env::{PointMassConfig, PointMassVec};
 use crate::{Error, Result};
 
 /// A parsed `[env]` table.

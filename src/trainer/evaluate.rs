@@ -14,11 +14,11 @@
 //!
 //! Sums run env by env, episode by episode, so the numbers are bit-reproducible.
 
-use super::checkpoint::LoadedPolicy;
-use super::env_factory::EnvChoice;
 use crate::env::{EpisodeSummary, VecEnvironment};
 use crate::plan::gap::{self, Gaps};
 use crate::policy::Policy;
+use crate::trainer::checkpoint::LoadedPolicy;
+use crate::trainer::env_factory::EnvChoice;
 use crate::{Error, Result};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -133,8 +133,8 @@ pub fn check_policy_fits(
 /// with: as many targets ahead (`lookahead_targets`) and the same `velocity_frame` (the same
 /// entries mean something else otherwise).
 pub fn check_layout_fits(loaded: &LoadedPolicy, path: &Path, choice: &EnvChoice) -> Result<()> {
-    let env = super::warm_start::trained_env(&loaded.config)?;
-    super::warm_start::check_velocity_frame(
+    let env = crate::trainer::warm_start::trained_env(&loaded.config)?;
+    crate::trainer::warm_start::check_velocity_frame(
         env.velocity_frame(),
         choice.velocity_frame(),
         &path.display().to_string(),

@@ -17,11 +17,11 @@
 //! training env (its nominal model: without `reference_starts`, `[randomize]`, `[noise]`,
 //! `[motor]`, `[delay]`) when the learner is built, as `reference_starts` replays them.
 
-use super::env_factory::prefix_env;
 use crate::env::config::EnvConfig;
 use crate::env::reference_starts::{check_lap_file, read_lap_actions};
 use crate::env::{EnvKind, PlanarTailsitter, Quadrotor, Vehicle, WaypointEnv};
 use crate::policy::{ActionSquash, ActorCritic, MlpWorkspace, RunningMeanStd};
+use crate::trainer::env_factory::prefix_env;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 

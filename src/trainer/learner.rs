@@ -13,13 +13,13 @@
 //! initialisation 0, action sampling 1, minibatch shuffling 2; the envs draw from their own
 //! streams of `seed` (see [`crate::env::env_rng`]).
 
-use super::config::{ActionTiming, LrSchedule, TrainConfig};
-use super::env_factory::EnvChoice;
-use super::imitation::Demonstration;
-use super::ppo::{PpoUpdater, UpdateStats};
-use super::rollout::RolloutBuffer;
 use crate::env::VecEnvironment;
 use crate::policy::{Acting, ActionSquash, ActorCritic, Adam, Policy, RunningMeanStd};
+use crate::trainer::config::{ActionTiming, LrSchedule, TrainConfig};
+use crate::trainer::env_factory::EnvChoice;
+use crate::trainer::imitation::Demonstration;
+use crate::trainer::ppo::{PpoUpdater, UpdateStats};
+use crate::trainer::rollout::RolloutBuffer;
 use crate::{Error, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -5,8 +5,8 @@
 //! the same config, seed and build give byte-identical files. On `--resume` the rows after the
 //! checkpoint's step are dropped before appending.
 
-use super::evaluate::EvalMetrics;
-use super::ppo::UpdateStats;
+use crate::trainer::evaluate::EvalMetrics;
+use crate::trainer::ppo::UpdateStats;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::io::Write;

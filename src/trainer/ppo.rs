@@ -14,7 +14,7 @@
 //!    ```
 //!    one backward pass, global-norm clipping of the whole gradient to `max_grad_norm`, one ADAM
 //!    step on all parameters. With `[imitation]` the gradient of its behaviour-cloning term
-//!    ([`super::imitation`]) is added to the summed minibatch gradient before the clipping.
+//!    ([`crate::trainer::imitation`]) is added to the summed minibatch gradient before the clipping.
 //!
 //! Derivatives used by [`loss_and_grad`]: for the unclipped branch (`r·A ≤ clamp(r)·A`, which
 //! includes every `r` inside the clip range) `∂L_actor/∂log π = −A·r/B`, otherwise 0;
@@ -29,11 +29,11 @@
 //! computed independently (on up to `threads` threads) and then summed in shard order, so the
 //! result is bit-identical for any thread count.
 
-use super::config::{EntropyFormula, TrainConfig};
-use super::imitation::Demonstration;
-use super::rollout::RolloutBuffer;
 use crate::policy::gaussian::HALF_LN_2PI;
 use crate::policy::{clip_global_norm, ActorCritic, Adam, MlpWorkspace, Real};
+use crate::trainer::config::{EntropyFormula, TrainConfig};
+use crate::trainer::imitation::Demonstration;
+use crate::trainer::rollout::RolloutBuffer;
 use crate::{Error, Result};
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;

@@ -3,9 +3,9 @@
 //! printed above it. Without a terminal (CI, pipes) the bar is hidden and evaluations and
 //! messages go to stderr as plain lines.
 
-use super::evaluate::EvalMetrics;
-use super::run::{TrainObserver, TrainSummary};
 use crate::io::number_text::{console, rate};
+use crate::trainer::evaluate::EvalMetrics;
+use crate::trainer::run::{TrainObserver, TrainSummary};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 use std::path::Path;

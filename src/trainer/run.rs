@@ -15,7 +15,7 @@
 //! Each loop iteration is one [`Learner::step`] (one vector step). After it: a `train.csv` row if
 //! an update ran; an evaluation every `eval.every` steps (counted from the start of the current
 //! curriculum phase); the end of the phase if its advance rule says so (an evaluation of its final
-//! policy unless one was just made, then the next phase: [`super::curriculum`]); a checkpoint
+//! policy unless one was just made, then the next phase: [`crate::trainer::curriculum`]); a checkpoint
 //! every `train.checkpoint_every` steps. A run with a curriculum appends the phase's index and name
 //! to every CSV row and keeps its place in the curriculum in the checkpoint, so a resume goes on
 //! inside the phase it stopped in. A stop request (Ctrl-C) is honoured between steps: the current
@@ -41,18 +41,20 @@
 //!   loop: the checkpoint holds the state before the evaluation, marked as owing it, and `resume`
 //!   runs that evaluation first, so the CSV files stay those of an uninterrupted run.
 
-use super::checkpoint::{self, Checkpoint};
-use super::config::{InitLoad, TrainConfig};
-use super::curriculum::{Advance, CurriculumState};
-use super::env_factory::EnvChoice;
-use super::evaluate::{evaluate, EvalMetrics};
-use super::learner::{stream, Learner, PhaseTimes, STREAM_EVAL, STREAM_POLICY, STREAM_SHUFFLE};
-use super::metrics::{self, eval_row, train_row, CsvLog, EpisodeAccumulator, EVAL_HEADER, TRAIN_HEADER};
-use super::ppo::UpdateStats;
-use super::tensorboard::EventWriter;
 use crate::env::{EpisodeSummary, VecEnvironment};
 use crate::io::json_f64::Num;
 use crate::io::write_atomic;
+use crate::trainer::checkpoint::{self, Checkpoint};
+use crate::trainer::config::{InitLoad, TrainConfig};
+use crate::trainer::curriculum::{Advance, CurriculumState};
+use crate::trainer::env_factory::EnvChoice;
+use crate::trainer::evaluate::{evaluate, EvalMetrics};
+use crate::trainer::learner::{stream, Learner, PhaseTimes, STREAM_EVAL, STREAM_POLICY, STREAM_SHUFFLE};
+use crate::trainer::metrics::{
+    self, eval_row, train_row, CsvLog, EpisodeAccumulator, EVAL_HEADER, TRAIN_HEADER,
+};
+use crate::trainer::ppo::UpdateStats;
+use crate::trainer::tensorboard::EventWriter;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -494,7 +496,7 @@ impl Run<'_> {
         Ok(true)
     }
 
-    /// Enter the next phase at the current step (module docs of [`super::curriculum`]), or mark
+    /// Enter the next phase at the current step (module docs of [`crate::trainer::curriculum`]), or mark
     /// the curriculum complete after the last.
     fn next_phase(&mut self) -> Result<()> {
         let step = self.learner.step;
@@ -721,16 +723,16 @@ fn init_from(
         ));
     }
     let (trained, first) = (
-        super::warm_start::trained_env(&ck.config)?,
+        crate::trainer::warm_start::trained_env(&ck.config)?,
         EnvChoice::parse(&cfg.phase_config(0).env)?,
     );
-    super::warm_start::check_velocity_frame(
+    crate::trainer::warm_start::check_velocity_frame(
         trained.velocity_frame(),
         first.velocity_frame(),
         &format!("train.init_from {}", path.display()),
     )?;
     let (from, to) = (trained.lookahead_targets(), first.lookahead_targets());
-    if let Some(note) = super::warm_start::adapt_lookahead(learner, from, to)? {
+    if let Some(note) = crate::trainer::warm_start::adapt_lookahead(learner, from, to)? {
         observer.on_message(&note);
     }
     if ck.meta.env_kind != kind {

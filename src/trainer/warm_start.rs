@@ -9,10 +9,10 @@
 //! normaliser statistics of entries 18 and 19 (`w[cp+1] − w[cp]`, the same kind of quantity one
 //! target earlier), so that the new inputs arrive at a scale the first layer can learn from.
 
-use super::config::TrainConfig;
-use super::env_factory::EnvChoice;
-use super::learner::Learner;
 use crate::env::config::VelocityFrame;
+use crate::trainer::config::TrainConfig;
+use crate::trainer::env_factory::EnvChoice;
+use crate::trainer::learner::Learner;
 use crate::{Error, Result};
 
 /// Observation entries that change meaning between 2 and 3 targets ahead.

@@ -8,11 +8,11 @@
 //! omega_b_z` (or `wx_b, wy_b, wz_b`); `progress`, `reached`, `reward`. Any other column is ignored,
 //! so `flyonic fly`'s own `trajectory.csv` reads too.
 
-use super::{round6, Course, Flight, Rotors, Vehicle};
 use crate::env::EnvKind;
 use crate::error::{Error, Result};
 use crate::params::{Coefficients, CrazyflieParams, VtolParams};
 use crate::rotation::Quaternion;
+use crate::view::{round6, Course, Flight, Rotors, Vehicle};
 use serde::Deserialize;
 use std::path::Path;
 

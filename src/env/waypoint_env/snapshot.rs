@@ -1,9 +1,9 @@
 //! Saving and restoring the episode in progress of a [`WaypointEnv`], for an exact
 //! `flyonic train --resume` (see `docs/training.md`). Not for the step path: it allocates.
 
-use super::{Status, Vehicle, WaypointEnv};
 use crate::env::actuation::ActuationState;
 use crate::env::course::{Course, CourseState, Projection};
+use crate::env::waypoint_env::{Status, Vehicle, WaypointEnv};
 use crate::error::{Error, Result};
 use crate::integrate::RigidBodyState;
 use crate::io::json_f64::Num;
