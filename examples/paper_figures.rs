@@ -9,7 +9,7 @@
 //! A phase without an `eval.csv` yet is left out of its panel (the panel says so).
 
 use flyonic::plot::line::{LineChart, Series};
-use flyonic::trainer::metrics::read_columns;
+use flyonic::train::metrics::read_columns;
 use std::path::Path;
 
 /// A value the paper reports for one panel: a threshold from some step on.

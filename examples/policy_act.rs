@@ -7,13 +7,14 @@
 //! ```
 //!
 //! The checkpoint holds the networks, the observation statistics and the action squash
-//! ([`flyonic::trainer::load_policy`]); its training config names the environment. The policy
+//! ([`flyonic::checkpoint::load_policy`]); its training config names the environment. The policy
 //! flies the mean action (`deterministic`). With `--jsonl` each step prints one JSON line
 //! `{"obs": […], "action": […]}`, the observation the policy saw and the action it sent (the
 //! PyTorch/numpy snippet of docs/training.md is checked against these lines), then a summary line.
 
+use flyonic::checkpoint::load_policy;
+use flyonic::env::EnvChoice;
 use flyonic::env::{env_rng, make_env};
-use flyonic::trainer::{load_policy, EnvChoice};
 use flyonic::Error;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

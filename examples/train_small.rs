@@ -5,13 +5,27 @@
 //! cargo run --release --example train_small -- configs/quickstart.toml runs/from_rust
 //! ```
 //!
-//! `flyonic::trainer::train` is what `flyonic train` runs: it writes checkpoints, `train.csv`,
+//! `flyonic::train::train` is what `flyonic train` runs: it writes checkpoints, `train.csv`,
 //! `eval.csv` and plots into the output directory (default: a fresh directory under the system's
 //! temporary directory) and returns a summary with the last evaluation.
 
-use flyonic::trainer::progress::ProgressObserver;
-use flyonic::trainer::{train, TrainConfig, TrainOptions};
+use flyonic::config::TrainConfig;
+use flyonic::eval::protocol::EvalMetrics;
+use flyonic::train::{train, TrainObserver, TrainOptions};
 use std::path::{Path, PathBuf};
+
+/// Prints each evaluation as it arrives (the `flyonic` binary's progress bar is a CLI concern).
+struct PrintEvals;
+
+impl TrainObserver for PrintEvals {
+    fn on_eval(&mut self, step: u64, m: &EvalMetrics) {
+        eprintln!(
+            "step {step}: success {:.1} %, mean return {:.3}",
+            100.0 * m.success_rate,
+            m.mean_return
+        );
+    }
+}
 
 fn main() -> flyonic::Result<()> {
     let mut args = std::env::args().skip(1);
@@ -31,7 +45,7 @@ fn main() -> flyonic::Result<()> {
         out_dir: out.clone(),
         ..Default::default()
     };
-    let summary = train(&cfg, &opts, &mut ProgressObserver::new())?;
+    let summary = train(&cfg, &opts, &mut PrintEvals)?;
     if let Some((step, m)) = &summary.last_eval {
         println!(
             "after {step} vector steps: success {:.1} % over {} test episodes, mean return {:.3}",

@@ -10,26 +10,20 @@
 //! `v_b` velocity in B, `r_w` rotation matrix whose columns are the body axes in W
 //! (`v_w = r_w · v_b`), `omega_b` body angular velocity in B. See `docs/frames.md`.
 
-pub mod bench;
-pub mod cases;
-pub mod controller;
+pub mod checkpoint;
+pub mod config;
+pub mod control;
 pub mod env;
 pub mod error;
+pub mod eval;
 pub mod export;
-pub mod integrate;
 pub mod io;
-#[cfg(feature = "julia")]
-pub mod julia;
-pub mod model;
-pub mod params;
-pub mod path;
+pub mod parity;
 pub mod plan;
 pub mod plot;
 pub mod policy;
-pub mod robustness;
-pub mod rotation;
-pub mod splits;
-pub mod trainer;
+pub mod sim;
+pub mod train;
 pub mod view;
 
 pub use error::{Error, Result};

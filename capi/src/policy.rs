@@ -1,8 +1,8 @@
 //! `flyonic_policy_*`: a trained policy (a `flyonic train` checkpoint) that maps observations to actions.
 
 use crate::{create, deref, deref_mut, free, guard, slice, slice_mut, text, Want};
-use flyonic::trainer::learner::{stream, STREAM_EVAL};
-use flyonic::trainer::load_policy;
+use flyonic::checkpoint::load_policy;
+use flyonic::train::learner::{stream, STREAM_EVAL};
 use flyonic::Error;
 use rand_chacha::ChaCha8Rng;
 use std::ffi::{c_char, c_int};

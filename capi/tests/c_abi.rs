@@ -2,8 +2,8 @@
 //! libflyonic.so, run, and every observation, reward and flag it prints must equal, bit for bit,
 //! what flyonic's Rust environments give for the same seed and actions.
 
+use flyonic::checkpoint::load_policy;
 use flyonic::env::{env_rng, make_env, EnvConfig};
-use flyonic::trainer::load_policy;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

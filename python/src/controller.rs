@@ -1,11 +1,11 @@
-//! `flyonic._native.NativePid`: Flyonic's cascaded Crazyflie PID (`flyonic::controller`, one of
+//! `flyonic._native.NativePid`: Flyonic's cascaded Crazyflie PID (`flyonic::control`, one of
 //! its named gain sets) as a policy: `act` for one observation of a quadrotor env, and
-//! `flyonic.evaluate` flies it through `flyonic::controller::fly_episodes`, exactly as
+//! `flyonic.evaluate` flies it through `flyonic::control::fly_episodes`, exactly as
 //! `flyonic eval --controller NAME` does. `flyonic.PidController` (controller.py) wraps it.
 
 use crate::errors::to_py;
 use crate::policy::check_finite;
-use flyonic::controller::{PidController, PidPreset};
+use flyonic::control::{PidController, PidPreset};
 use flyonic::env::observation::OBS_DIM_3D;
 use flyonic::env::Controller;
 use numpy::{PyArray1, PyReadonlyArray1};

@@ -2,7 +2,7 @@
 //! vector env shares with it: configs from Python values, action checks and `info` dicts.
 
 use crate::errors::to_py;
-use flyonic::env::dynamics::Scales;
+use flyonic::env::perturb::config::Scales;
 use flyonic::env::{env_rng, make_env, EndReason, EnvConfig, Environment, StepInfo};
 use flyonic::Error;
 use numpy::prelude::*;

@@ -1,4 +1,4 @@
-//! `flyonic._native.evaluate`: the paper's evaluation protocol (`flyonic::trainer::evaluate`) for
+//! `flyonic._native.evaluate`: the paper's evaluation protocol (`flyonic::eval::protocol`) for
 //! a trained policy or any Python callable. A `NativePolicy` goes through `run_episodes`, exactly as
 //! `flyonic eval` does; a callable goes through `run_actor_episodes`, called once per vector step
 //! with the observations of all envs.
@@ -7,13 +7,14 @@ use crate::controller::NativePid;
 use crate::errors::{no_panic, to_py};
 use crate::policy::{check_finite, NativePolicy};
 use crate::train::{toml_source, TomlSource};
-use flyonic::controller::fly_episodes;
-use flyonic::trainer::evaluate::{
+use flyonic::config::TrainConfig;
+use flyonic::control::fly_episodes;
+use flyonic::env::EnvChoice;
+use flyonic::eval::protocol::{
     check_episodes, check_policy_fits, env_table_for_kind, read_env_table, run_actor_episodes, run_episodes,
     EvalMetrics, MAX_EPISODES,
 };
-use flyonic::trainer::learner::{stream, STREAM_EVAL};
-use flyonic::trainer::{EnvChoice, TrainConfig};
+use flyonic::train::learner::{stream, STREAM_EVAL};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -187,11 +188,11 @@ fn report<'py>(
     eps: &[flyonic::env::EpisodeSummary],
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = metrics_dict(py, &EvalMetrics::from_episodes(eps))?;
-    if let Some(ends) = flyonic::trainer::evaluate::end_reason_counts(eps) {
+    if let Some(ends) = flyonic::eval::protocol::end_reason_counts(eps) {
         d.set_item("end_reasons", ends)?;
     }
     let gap = py.detach(|| {
-        no_panic(|| flyonic::trainer::evaluate::optimality_gap(choice, None, n, seed, eps).map_err(to_py))
+        no_panic(|| flyonic::eval::protocol::optimality_gap(choice, None, n, seed, eps).map_err(to_py))
     })?;
     if let Some(g) = gap {
         let list = |v: &[Option<f64>]| v.iter().map(|x| x.and_then(num)).collect::<Vec<_>>();

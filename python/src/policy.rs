@@ -1,9 +1,9 @@
 //! `flyonic._native.NativePolicy`: a trained policy loaded from a checkpoint
-//! (`flyonic::trainer::load_policy`), acting through the Rust forward pass (observation
+//! (`flyonic::checkpoint::load_policy`), acting through the Rust forward pass (observation
 //! normalisation, actor MLP, Gaussian sample or mean, squash). `flyonic.Policy` (policy.py) wraps it.
 
 use crate::errors::{no_panic, to_py};
-use flyonic::trainer::{load_policy, LoadedPolicy};
+use flyonic::checkpoint::{load_policy, LoadedPolicy};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
 use pyo3::prelude::*;

@@ -1,4 +1,4 @@
-//! `flyonic._native.train`: `flyonic::trainer::train` from Python.
+//! `flyonic._native.train`: `flyonic::train::train` from Python.
 //!
 //! The trainer runs on a worker thread without the GIL. The calling thread waits for it with the
 //! GIL released, and between waits runs what needs Python: the user's callback (called with each
@@ -10,8 +10,9 @@
 
 use crate::errors::to_py;
 use crate::evaluate::metrics_dict;
-use flyonic::trainer::metrics::{EVAL_HEADER, PHASE_COLUMNS, TRAIN_HEADER};
-use flyonic::trainer::{train as run_training, TrainConfig, TrainObserver, TrainOptions, TrainSummary};
+use flyonic::config::TrainConfig;
+use flyonic::train::metrics::{EVAL_HEADER, PHASE_COLUMNS, TRAIN_HEADER};
+use flyonic::train::{train as run_training, TrainObserver, TrainOptions, TrainSummary};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};

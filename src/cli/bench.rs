@@ -39,7 +39,7 @@ pub struct BenchArgs {
 }
 
 /// One line: the best of the repetitions, the median and the count.
-fn line(label: &str, runs: &[flyonic::bench::Throughput], unit: &str) {
+fn line(label: &str, runs: &[flyonic::sim::throughput::Throughput], unit: &str) {
     let mut rates: Vec<f64> = runs.iter().map(|t| t.per_second()).collect();
     rates.sort_by(f64::total_cmp);
     let n = rates.len();
@@ -55,13 +55,16 @@ fn line(label: &str, runs: &[flyonic::bench::Throughput], unit: &str) {
 pub fn run(args: BenchArgs) -> flyonic::Result<ExitCode> {
     let all = args.what == What::All;
     if all || args.what == What::Physics {
-        use flyonic::integrate::RotationCoefficients::{Quotient, Series};
-        std::hint::black_box(flyonic::bench::crazyflie_physics(args.steps / 10, Series));
+        use flyonic::sim::integrate::RotationCoefficients::{Quotient, Series};
+        std::hint::black_box(flyonic::sim::throughput::crazyflie_physics(
+            args.steps / 10,
+            Series,
+        ));
         // Interleaved, so that both see the same machine.
         let (mut series, mut quotient) = (Vec::new(), Vec::new());
         for _ in 0..args.repeat {
-            series.push(flyonic::bench::crazyflie_physics(args.steps, Series));
-            quotient.push(flyonic::bench::crazyflie_physics(args.steps, Quotient));
+            series.push(flyonic::sim::throughput::crazyflie_physics(args.steps, Series));
+            quotient.push(flyonic::sim::throughput::crazyflie_physics(args.steps, Quotient));
         }
         line(
             "physics  crazyflie_model + rigid_body_simple       1 thread ",
@@ -75,9 +78,12 @@ pub fn run(args: BenchArgs) -> flyonic::Result<ExitCode> {
         );
     }
     if all || args.what == What::Env {
-        let mut rows: Vec<(String, Vec<flyonic::bench::Throughput>)> = Vec::new();
+        let mut rows: Vec<(String, Vec<flyonic::sim::throughput::Throughput>)> = Vec::new();
         for _ in 0..args.repeat {
-            for (k, (label, t)) in flyonic::env::bench::standard(args.steps)?.into_iter().enumerate() {
+            for (k, (label, t)) in flyonic::env::throughput::standard(args.steps)?
+                .into_iter()
+                .enumerate()
+            {
                 match rows.get_mut(k) {
                     Some(row) => row.1.push(t),
                     None => rows.push((label, vec![t])),
@@ -89,12 +95,12 @@ pub fn run(args: BenchArgs) -> flyonic::Result<ExitCode> {
         }
     }
     if all || args.what == What::Train {
-        let opts = flyonic::trainer::BenchOptions {
+        let opts = flyonic::train::throughput::BenchOptions {
             updates: args.updates,
             threads: args.threads,
             ..Default::default()
         };
-        println!("{}", flyonic::trainer::bench_training(&opts)?);
+        println!("{}", flyonic::train::throughput::bench_training(&opts)?);
     }
     Ok(ExitCode::SUCCESS)
 }

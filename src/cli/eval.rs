@@ -1,10 +1,11 @@
 //! `flyonic eval`.
 
-use flyonic::trainer::evaluate::{
+use flyonic::checkpoint::load_policy;
+use flyonic::env::EnvChoice;
+use flyonic::eval::protocol::{
     check_episodes, check_policy_fits, env_table_for_kind, read_env_table, run_episodes, EvalMetrics,
 };
-use flyonic::trainer::learner::{stream, STREAM_EVAL};
-use flyonic::trainer::{load_policy, EnvChoice};
+use flyonic::train::learner::{stream, STREAM_EVAL};
 use flyonic::Error;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -156,7 +157,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
     let seed = args.seed.unwrap_or(cfg.eval.seed);
     let n = cfg.ppo.num_envs;
     if let Some(spec) = &args.robustness {
-        let opt = flyonic::robustness::SweepOptions {
+        let opt = flyonic::eval::robustness::SweepOptions {
             episodes: args.episodes.unwrap_or(cfg.eval.episodes),
             seed,
             num_envs: n,
@@ -165,7 +166,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         };
         check_episodes("--episodes", opt.episodes)?;
         let out = args.robustness_out.as_deref();
-        super::dynamics::run_robustness(&mut loaded.policy, &table, spec, &opt, out)?;
+        super::perturbations::run_robustness(&mut loaded.policy, &table, spec, &opt, out)?;
         return Ok(ExitCode::SUCCESS);
     }
     let mut given = None;
@@ -200,7 +201,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         &mut rng,
     )?;
     let m = EvalMetrics::from_episodes(&eps);
-    let gap = flyonic::trainer::evaluate::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
+    let gap = flyonic::eval::protocol::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
     if args.json {
         let mut o = serde_json::json!({
             "episodes": m.episodes,
@@ -213,10 +214,10 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         if let Some(g) = &gap {
             o["optimality_gap"] = gap_json(g);
         }
-        if let Some(per) = super::dynamics::per_episode_json(&eps) {
+        if let Some(per) = super::perturbations::per_episode_json(&eps) {
             o["per_episode"] = per;
         }
-        if let Some(ends) = flyonic::trainer::evaluate::end_reason_counts(&eps) {
+        if let Some(ends) = flyonic::eval::protocol::end_reason_counts(&eps) {
             o["end_reasons"] = serde_json::json!(ends);
         }
         println!("{o}");
@@ -243,7 +244,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         println!("avg completion time   {} s", c(m.avg_completion_time));
         println!("best completion time  {} s", c(m.best_completion_time));
         println!("mean return           {}", c(m.mean_return));
-        if let Some(ends) = flyonic::trainer::evaluate::end_reason_counts(&eps) {
+        if let Some(ends) = flyonic::eval::protocol::end_reason_counts(&eps) {
             let list: Vec<String> = ends.iter().map(|(k, n)| format!("{k} {n}")).collect();
             println!("episode ends          {}", list.join(", "));
         }

@@ -1,7 +1,7 @@
 //! `flyonic export`.
 
+use flyonic::checkpoint::load_policy;
 use flyonic::export::{c, onnx, ExportedPolicy};
-use flyonic::trainer::load_policy;
 use flyonic::Error;
 use rand::SeedableRng;
 use std::path::{Path, PathBuf};

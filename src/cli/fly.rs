@@ -1,13 +1,14 @@
 //! `flyonic fly`: one episode with a simple controller or a trained policy; writes the trajectory
 //! as CSV and JSON and a plot as SVG.
 
-use flyonic::controller::PidPreset;
+use flyonic::control::PidPreset;
 use flyonic::env::config::{EnvConfig, EnvKind, Phase};
-use flyonic::env::rollout::Trajectory;
-use flyonic::env::{env_rng, make_env, rollout, Controller, HoverController, RandomController};
-use flyonic::splits::Splits;
-use flyonic::trainer::evaluate::{check_layout_fits, env_table_for_kind};
-use flyonic::trainer::{EnvChoice, PolicyController};
+use flyonic::env::flight::Trajectory;
+use flyonic::env::EnvChoice;
+use flyonic::env::{env_rng, flight, make_env, Controller, HoverController, RandomController};
+use flyonic::eval::protocol::{check_layout_fits, env_table_for_kind};
+use flyonic::eval::splits::Splits;
+use flyonic::eval::PolicyController;
 use flyonic::Error;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -109,7 +110,7 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
         )),
     };
     let mut rng = env_rng(args.seed, 0);
-    let traj = rollout::fly(
+    let traj = flight::fly(
         env.as_mut(),
         controller.as_mut(),
         &mut rng,

@@ -5,13 +5,14 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod bench;
-mod dynamics;
 mod eval;
 mod export;
 mod fly;
 mod parity;
+mod perturbations;
 mod pid;
 mod plan;
+mod progress;
 mod replay;
 mod train;
 mod view;

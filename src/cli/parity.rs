@@ -1,8 +1,8 @@
 //! `flyonic parity`: random cases of every function, evaluated in the original Julia Flyonic and in
 //! Rust in one process, compared at the format's tolerances.
 
-use flyonic::cases::{self, CaseFile, RandomOptions, Report};
-use flyonic::params::Coefficients;
+use flyonic::parity::cases::{self, CaseFile, RandomOptions, Report};
+use flyonic::sim::params::Coefficients;
 use flyonic::Error;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -29,7 +29,7 @@ pub struct ParityArgs {
     /// Random cases per function.
     #[arg(long, value_name = "N", default_value_t = 20)]
     cases: usize,
-    /// Seed of the case generator (`flyonic::cases::random_cases`, the one the tests use).
+    /// Seed of the case generator (`flyonic::parity::cases::random_cases`, the one the tests use).
     #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
     /// Save the cases with Julia's outputs as `expected` (a case file for validation/).
@@ -156,7 +156,7 @@ fn evaluate_in_julia(
     mut file: CaseFile,
     report: &mut Report,
 ) -> flyonic::Result<CaseFile> {
-    flyonic::julia::with_julia(&args.harness, flyonic_dir, |session| {
+    flyonic::parity::julia::with_julia(&args.harness, flyonic_dir, |session| {
         let source = session.source()?;
         let mut kept = Vec::with_capacity(file.cases.len());
         let mut not_comparable = 0usize;

@@ -1,10 +1,11 @@
 //! `flyonic eval --controller pid|pid-tuned|pid-notebook` and the hidden `flyonic tune-pid`.
 
-use flyonic::controller::tune::{random_search, SearchSpace};
-use flyonic::controller::{fly_episodes, PidPreset};
+use flyonic::config::TrainConfig;
+use flyonic::control::tune::{random_search, SearchSpace};
+use flyonic::control::{fly_episodes, PidPreset};
 use flyonic::env::config::EnvConfig;
-use flyonic::trainer::evaluate::EvalMetrics;
-use flyonic::trainer::{EnvChoice, TrainConfig};
+use flyonic::env::EnvChoice;
+use flyonic::eval::protocol::EvalMetrics;
 use flyonic::Error;
 use std::path::Path;
 use std::process::ExitCode;
@@ -78,7 +79,7 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
     let controller = preset.controller_for(&cfg)?;
     let eps = fly_episodes(&controller, env.as_mut(), episodes)?;
     let m = EvalMetrics::from_episodes(&eps);
-    let gap = flyonic::trainer::evaluate::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
+    let gap = flyonic::eval::protocol::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
     let value = |x: f64| {
         if x.is_finite() {
             serde_json::json!(x)
@@ -98,7 +99,7 @@ pub fn eval(name: &str, a: ControllerEval<'_>) -> flyonic::Result<ExitCode> {
             "best_completion_time": value(m.best_completion_time),
             "mean_return": value(m.mean_return),
         });
-        if let Some(ends) = flyonic::trainer::evaluate::end_reason_counts(&eps) {
+        if let Some(ends) = flyonic::eval::protocol::end_reason_counts(&eps) {
             o["end_reasons"] = serde_json::json!(ends);
         }
         if let Some(g) = &gap {

@@ -2,7 +2,7 @@
 
 use flyonic::env::config::EnvConfig;
 use flyonic::env::course::Course;
-use flyonic::env::rollout::{Trajectory, TrajectoryPoint};
+use flyonic::env::flight::{Trajectory, TrajectoryPoint};
 use flyonic::env::{env_rng, make_env};
 use flyonic::plan::model::max_thrust;
 use flyonic::plan::{plan, CourseProblem, Plan, PointMass, SearchOptions};

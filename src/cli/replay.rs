@@ -1,6 +1,6 @@
 //! `flyonic replay`: evaluate reference case files in Rust and compare with their `expected`.
 
-use flyonic::cases::{self, CaseFile, EmitOptions, Report};
+use flyonic::parity::cases::{self, CaseFile, EmitOptions, Report};
 use flyonic::Error;
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -1,7 +1,8 @@
 //! `flyonic train`.
 
-use flyonic::trainer::progress::{say, ProgressObserver};
-use flyonic::trainer::{train, Silent, TrainConfig, TrainObserver, TrainOptions};
+use super::progress::{say, ProgressObserver};
+use flyonic::config::TrainConfig;
+use flyonic::train::{train, Silent, TrainObserver, TrainOptions};
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -149,7 +150,7 @@ pub fn run(args: TrainArgs) -> flyonic::Result<ExitCode> {
         ),
         None => {
             if !args.quiet {
-                eprintln!("{}", flyonic::trainer::config::BUILTIN_NOTE);
+                eprintln!("{}", flyonic::config::BUILTIN_NOTE);
             }
             (TrainConfig::builtin(), "quickstart".to_string())
         }

@@ -1,6 +1,6 @@
 //! `flyonic view`: one self-contained HTML page that shows flights in 3D (docs/viewer.md).
 
-use flyonic::params::Coefficients;
+use flyonic::sim::params::Coefficients;
 use flyonic::view::{load, Scene};
 use flyonic::Error;
 use std::path::{Path, PathBuf};

@@ -30,13 +30,13 @@
 //! position = [0.0, 0.0, 0.0]   # or "first_waypoint"
 //! ```
 
-use crate::env::dynamics::{Delay, Motor, Noise, Randomize};
+use crate::env::perturb::config::{Delay, Motor, Noise, Randomize};
 use crate::env::reference_starts::ReferenceStarts;
 use crate::env::reward::WaypointBonus;
 use crate::error::{Error, Result};
-use crate::integrate::{RotationCoefficients, GRAVITY_W};
-use crate::params::Coefficients;
-use crate::path::{office_track, Increment, WaypointGenerator, OFFICE_TARGETS};
+use crate::sim::integrate::{RotationCoefficients, GRAVITY_W};
+use crate::sim::params::Coefficients;
+use crate::sim::path::{office_track, Increment, WaypointGenerator, OFFICE_TARGETS};
 use crate::{Mat3, Vec3};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
@@ -783,7 +783,7 @@ impl EnvConfig {
                         ),
                     ));
                 }
-                crate::path::check_waypoints("waypoints.points", &points)?;
+                crate::sim::path::check_waypoints("waypoints.points", &points)?;
                 if self.env == EnvKind::Vtol2d {
                     check_planar("waypoints.points", &points)?;
                 }
@@ -823,7 +823,7 @@ impl EnvConfig {
                 crate::error::ensure_finite(&format!("initial.rotation[{i}][{j}]"), *v)?;
             }
         }
-        crate::env::dynamics::validate(
+        crate::env::perturb::config::validate(
             self.env,
             self.randomize.as_ref(),
             self.noise.as_ref(),
@@ -853,7 +853,7 @@ impl EnvConfig {
             }
         }
         let r = init.rotation_matrix();
-        let err = crate::rotation::orthonormality_error(&r);
+        let err = crate::sim::rotation::orthonormality_error(&r);
         if err > 1e-9 || r.determinant() <= 0.0 {
             return Err(Error::invalid(
                 "initial.rotation",

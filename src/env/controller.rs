@@ -1,7 +1,7 @@
 //! Controllers that fly an environment: the interface a trained policy implements too.
 
-use crate::env::api::BoxSpace;
 use crate::env::config::EnvConfig;
+use crate::env::environment::BoxSpace;
 use crate::env::quadrotor3d::Quadrotor;
 use crate::env::vtol2d::PlanarTailsitter;
 use crate::env::waypoint_env::Vehicle;

@@ -4,7 +4,7 @@
 
 use crate::env::config::FinalLookahead;
 use crate::error::{Error, Result};
-use crate::path::check_waypoints;
+use crate::sim::path::check_waypoints;
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -381,7 +381,7 @@ mod tests {
     #[test]
     fn course_ahead_by_hand_on_the_office_track() {
         let mut c = Course::default();
-        c.load(9, &crate::path::office_track(), "w").unwrap();
+        c.load(9, &crate::sim::path::office_track(), "w").unwrap();
         c.restart();
         assert_eq!(c.next_target(), 1);
         let mut out = vec![f64::NAN; 3 * 8 + 1];

@@ -7,31 +7,31 @@
 //! Gymnasium-style [`Environment`]) or [`make_vec_env`] (N envs with auto-reset,
 //! [`VecEnvironment`]).
 
-pub mod actuation;
-pub mod api;
-pub mod bench;
+pub mod choice;
 pub mod config;
 pub mod controller;
 pub mod course;
-pub mod dynamics;
+pub mod environment;
+pub mod flight;
 pub mod observation;
+pub mod perturb;
 pub mod quadrotor3d;
 pub mod reference_starts;
 pub mod reward;
-pub mod rollout;
 pub mod termination;
-pub mod vec_env;
-pub mod vector;
+pub mod throughput;
+pub mod vec;
 pub mod vtol2d;
 pub mod waypoint_env;
 
-pub use api::{BoxSpace, EnvSpec, Environment, Step, StepInfo};
+pub use choice::EnvChoice;
 pub use config::{EnvConfig, EnvKind, NextNextAfterLast, Phase, PhaseParams};
 pub use controller::{Controller, HoverController, RandomController};
+pub use environment::{BoxSpace, EnvSpec, Environment, Step, StepInfo};
 pub use quadrotor3d::{Quadrotor, Quadrotor3d};
 pub use termination::EndReason;
-pub use vec_env::{env_rng, AutoReset, VecEnv, MIN_ENVS_PER_THREAD};
-pub use vector::{EpisodeSummary, VecEnvironment};
+pub use vec::waypoint::{env_rng, AutoReset, VecEnv, MIN_ENVS_PER_THREAD};
+pub use vec::{EpisodeSummary, VecEnvironment};
 pub use vtol2d::{PlanarTailsitter, Vtol2d};
 pub use waypoint_env::{StepOutcome, Vehicle, WaypointEnv};
 

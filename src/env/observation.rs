@@ -3,7 +3,7 @@
 
 use crate::env::config::{NextNextAfterLast, VelocityFrame};
 use crate::env::course::Course;
-use crate::integrate::RigidBodyState;
+use crate::sim::integrate::RigidBodyState;
 
 /// Length of the 3D observation.
 pub const OBS_DIM_3D: usize = 21;

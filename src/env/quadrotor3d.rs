@@ -3,16 +3,16 @@
 //! Step: `pwm = 22000·a` (raw, unclipped), `crazyflie_model(pwm)`, `rigid_body_simple` with the
 //! Crazyflie body; 21 observations; episode ends below z = −1 m; fall penalty below z = 0.
 
-use crate::env::api::BoxSpace;
 use crate::env::config::{EnvConfig, EnvKind, NextNextAfterLast};
 use crate::env::course::Course;
-use crate::env::dynamics::{MotorInput, Scales};
+use crate::env::environment::BoxSpace;
 use crate::env::observation::{self, OBS_DIM_3D};
+use crate::env::perturb::config::{MotorInput, Scales};
 use crate::env::waypoint_env::{expect_kind, Actuators, ObsLayout, Vehicle, WaypointEnv};
 use crate::error::Result;
-use crate::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
-use crate::model::{crazyflie_model, crazyflie_wrench, rotor_thrust};
-use crate::params::CrazyflieParams;
+use crate::sim::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
+use crate::sim::model::{crazyflie_model, crazyflie_wrench, rotor_thrust};
+use crate::sim::params::CrazyflieParams;
 use crate::Vec3;
 
 /// Raw policy output → PWM: `pwm_i = 22000 · a_i` (`scale_actions`).
@@ -134,7 +134,7 @@ impl Vehicle for Quadrotor {
             let pwm = action[i] * PWM_PER_ACTION;
             u[i] = match input {
                 MotorInput::Thrust => rotor_thrust(pwm, k),
-                MotorInput::Pwm => crate::model::clamp(pwm, 0.0, k.pwm_max),
+                MotorInput::Pwm => crate::sim::model::clamp(pwm, 0.0, k.pwm_max),
             };
         }
     }
@@ -171,13 +171,13 @@ pub type Quadrotor3d = WaypointEnv<Quadrotor>;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::crazyflie_model;
+    use crate::sim::model::crazyflie_model;
 
     #[test]
     fn hover_action_balances_gravity() {
         for c in [
-            crate::params::Coefficients::Corrected,
-            crate::params::Coefficients::Uncorrected,
+            crate::sim::params::Coefficients::Corrected,
+            crate::sim::params::Coefficients::Uncorrected,
         ] {
             let q = Quadrotor {
                 params: CrazyflieParams::with_coefficients(c),

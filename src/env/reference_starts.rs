@@ -9,7 +9,7 @@
 //! exactly those the env flies under those actions, whatever file recorded them.
 
 use crate::error::{Error, Result};
-use crate::integrate::RigidBodyState;
+use crate::sim::integrate::RigidBodyState;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

@@ -2,18 +2,18 @@
 //! order, observation, termination and reward of docs/environments.md. The vehicle
 //! (force model, planar restriction, observation layout, thresholds) is the type parameter.
 
-use crate::env::actuation::Actuation;
-use crate::env::api::{BoxSpace, EnvSpec, Environment, Step, StepInfo};
 use crate::env::config::{
     EnvConfig, EnvKind, NextNextAfterLast, StartPosition, VelocityFrame, WaypointSource,
 };
 use crate::env::course::{Course, Projection};
-use crate::env::dynamics::{MotorInput, Scales};
+use crate::env::environment::{BoxSpace, EnvSpec, Environment, Step, StepInfo};
+use crate::env::perturb::config::{MotorInput, Scales};
+use crate::env::perturb::state::Actuation;
 use crate::env::reference_starts::LapState;
 use crate::env::reward::{self, RewardInputs, RewardParams};
 use crate::env::termination::{self, EndReason, Limits, TerminationInputs};
 use crate::error::{Error, Result};
-use crate::integrate::{RigidBodyState, SimpleOptions};
+use crate::sim::integrate::{RigidBodyState, SimpleOptions};
 use crate::Vec3;
 use rand::{Rng, RngCore};
 use serde::{Deserialize, Serialize};

@@ -9,7 +9,7 @@ use crate::env::config::{EnvConfig, EnvKind, StartPosition};
 use crate::env::quadrotor3d::PWM_PER_ACTION;
 use crate::env::{PlanarTailsitter, Quadrotor, Vehicle};
 use crate::error::{Error, Result};
-use crate::model::crazyflie_model;
+use crate::sim::model::crazyflie_model;
 use crate::Vec3;
 
 /// The point mass `ẍ = u + g`, `‖u‖ ≤ accel_max`; `planar` restricts `u` (and the motion) to the
@@ -176,7 +176,7 @@ mod tests {
         assert!((pm.accel_max * 0.028 / (0.028 * 9.81) - 2.326).abs() < 1e-3);
         // Uncorrected: every coefficient 10× larger, the mass the same.
         let cfg = EnvConfig {
-            coefficients: crate::params::Coefficients::Uncorrected,
+            coefficients: crate::sim::params::Coefficients::Uncorrected,
             ..EnvConfig::quadrotor3d()
         };
         let un = PointMass::for_env(&cfg).unwrap();

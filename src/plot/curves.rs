@@ -18,7 +18,7 @@
 
 use crate::io::write_atomic;
 use crate::plot::line::{Band, LineChart, Marker, Series};
-use crate::trainer::metrics::{read_columns, EVAL_HEADER};
+use crate::train::metrics::{read_columns, EVAL_HEADER};
 use crate::Result;
 use std::path::Path;
 

@@ -11,7 +11,7 @@
 //! the title states the vertical exaggeration when that stretches z.
 
 use crate::env::config::EnvKind;
-use crate::env::rollout::{Trajectory, TrajectoryPoint};
+use crate::env::flight::{Trajectory, TrajectoryPoint};
 use crate::plot::line::{LineChart, Series, COLORS};
 use crate::plot::{escape, nice_ticks, tick_labels};
 use std::fmt::Write as _;

@@ -10,8 +10,8 @@
 
 use crate::env::EnvKind;
 use crate::error::{Error, Result};
-use crate::params::{Coefficients, CrazyflieParams, VtolParams};
-use crate::rotation::Quaternion;
+use crate::sim::params::{Coefficients, CrazyflieParams, VtolParams};
+use crate::sim::rotation::Quaternion;
 use crate::view::{round6, Course, Flight, Rotors, Vehicle};
 use serde::Deserialize;
 use std::path::Path;

@@ -10,7 +10,7 @@ pub mod load;
 
 use crate::env::quadrotor3d::PWM_PER_ACTION;
 use crate::error::{Error, Result};
-use crate::params::{Coefficients, CrazyflieParams, VtolParams};
+use crate::sim::params::{Coefficients, CrazyflieParams, VtolParams};
 use serde::Serialize;
 
 const TEMPLATE: &str = include_str!("viewer.html");

@@ -1,8 +1,8 @@
 //! The physics step must not touch the heap: a counting global allocator proves it.
 
-use flyonic::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
-use flyonic::model::{crazyflie_model, vtol_model};
-use flyonic::params::{CrazyflieParams, VtolParams};
+use flyonic::sim::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
+use flyonic::sim::model::{crazyflie_model, vtol_model};
+use flyonic::sim::params::{CrazyflieParams, VtolParams};
 use flyonic::{Mat3, Vec3};
 
 fn model_and_integrator_steps_do_not_allocate() {
@@ -26,7 +26,7 @@ fn model_and_integrator_steps_do_not_allocate() {
 }
 
 fn pid_controller_step_does_not_allocate() {
-    let mut c = flyonic::controller::CrazyflieCascade::new(Default::default()).unwrap();
+    let mut c = flyonic::control::CrazyflieCascade::new(Default::default()).unwrap();
     let s = RigidBodyState::at_rest(Vec3::zeros(), Mat3::identity());
     let before = crate::counting::allocs();
     for i in 0..10_000 {

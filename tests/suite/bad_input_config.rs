@@ -3,11 +3,12 @@
 //! settings, a linear schedule on resume) are refused or applied as documented; a non-finite reward
 //! keeps the episode's return. (`fly --env` with a policy: tests/suite/env_fly_cli.rs.)
 
+use flyonic::checkpoint::Checkpoint;
+use flyonic::config::{LrSchedule, TrainConfig};
 use flyonic::env::config::EnvConfig;
+use flyonic::env::EnvChoice;
 use flyonic::env::{EndReason, Environment, Quadrotor3d};
-use flyonic::trainer::checkpoint::Checkpoint;
-use flyonic::trainer::config::{LrSchedule, TrainConfig};
-use flyonic::trainer::{train, EnvChoice, TrainObserver, TrainOptions};
+use flyonic::train::{train, TrainObserver, TrainOptions};
 use flyonic::Vec3;
 use std::path::{Path, PathBuf};
 
@@ -251,7 +252,7 @@ fn init_log_std_sets_the_warm_started_noise_and_is_checked() {
     let (r, msgs) = run(&second, &d.join("b"), false);
     r.unwrap();
     assert!(msgs.iter().any(|m| m.contains("train.init_log_std")), "{msgs:?}");
-    let net = |p: &Path| flyonic::trainer::load_policy(p).unwrap().policy.net;
+    let net = |p: &Path| flyonic::checkpoint::load_policy(p).unwrap().policy.net;
     let (a, b) = (net(&ck), net(&d.join("b/checkpoint.safetensors")));
     let off = b.log_std_offset().unwrap();
     assert!(b.params[off..off + 1].iter().all(|&v| v == -3.0));
@@ -359,7 +360,7 @@ fn a_warm_start_to_three_targets_ahead_is_prepared_and_the_rest_refused() {
         msgs.iter().any(|m| m.contains("2 targets ahead to 3")),
         "{msgs:?}"
     );
-    let net = flyonic::trainer::load_policy(&d.join("b/checkpoint.safetensors"))
+    let net = flyonic::checkpoint::load_policy(&d.join("b/checkpoint.safetensors"))
         .unwrap()
         .policy
         .net;
@@ -372,12 +373,12 @@ fn a_warm_start_to_three_targets_ahead_is_prepared_and_the_rest_refused() {
     }
     // Evaluating it: another kind keeps its observation layout; an env showing 2 targets is refused.
     let b = d.join("b/checkpoint.safetensors");
-    let loaded = flyonic::trainer::load_policy(&b).unwrap();
-    let kept = flyonic::trainer::evaluate::env_table_for_kind(&loaded.config.env, "quadrotor3d");
+    let loaded = flyonic::checkpoint::load_policy(&b).unwrap();
+    let kept = flyonic::eval::protocol::env_table_for_kind(&loaded.config.env, "quadrotor3d");
     assert_eq!(kept.get("lookahead_targets"), Some(&toml::Value::Integer(3)));
     let two = EnvChoice::parse(&parse("[env]\nenv = \"office\"\n").unwrap().env).unwrap();
     assert_mentions(
-        &err_of(flyonic::trainer::evaluate::check_policy_fits(
+        &err_of(flyonic::eval::protocol::check_policy_fits(
             &loaded, &b, &two, 21, 4,
         )),
         &["env.lookahead_targets", "was trained with 3"],
@@ -427,15 +428,15 @@ fn a_change_of_velocity_frame_is_refused_on_a_warm_start_and_an_evaluation() {
         );
     }
     let w = d.join("world/checkpoint.safetensors");
-    let loaded = flyonic::trainer::load_policy(&w).unwrap();
-    let kept = flyonic::trainer::evaluate::env_table_for_kind(&loaded.config.env, "quadrotor3d");
+    let loaded = flyonic::checkpoint::load_policy(&w).unwrap();
+    let kept = flyonic::eval::protocol::env_table_for_kind(&loaded.config.env, "quadrotor3d");
     assert_eq!(
         kept.get("velocity_frame"),
         Some(&toml::Value::String("world".into()))
     );
     let office = EnvChoice::parse(&parse("[env]\nenv = \"office\"\n").unwrap().env).unwrap();
     assert_mentions(
-        &err_of(flyonic::trainer::evaluate::check_policy_fits(
+        &err_of(flyonic::eval::protocol::check_policy_fits(
             &loaded, &w, &office, 21, 4,
         )),
         &[

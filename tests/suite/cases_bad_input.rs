@@ -1,7 +1,7 @@
 //! Bad input to replay: every kind gives a clear error naming the case id and the field (or the
 //! file, line and column for JSON syntax), never a panic.
 
-use flyonic::cases::{self, CaseFile, FailureKind, Report};
+use flyonic::parity::cases::{self, CaseFile, FailureKind, Report};
 
 /// A file of a well-formed first case `cf-01` (its expected values are placeholders: every test
 /// below stops at an error before comparing) followed by `case_body`.

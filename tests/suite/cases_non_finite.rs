@@ -2,7 +2,7 @@
 //! alone: `"NaN"`, `"inf"`, `"-inf"` in `expected`, `"expected": null` as an input-only case, a
 //! `null` inside `expected` as a failure of that case, and a replay that goes on after a bad case.
 
-use flyonic::cases::{self, CaseFile, FailureKind, Report, Tolerance};
+use flyonic::parity::cases::{self, CaseFile, FailureKind, Report, Tolerance};
 
 fn replay(text: &str) -> Report {
     let file = CaseFile::from_json_str(text, "t.json").unwrap();

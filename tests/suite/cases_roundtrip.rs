@@ -2,7 +2,7 @@
 //! `--emit` fills in `expected` without touching any input, and replaying the result passes.
 //! Also drives the `flyonic` binary once for `replay validation/*.json` and for `--emit`.
 
-use flyonic::cases::{self, CaseFile, EmitOptions, Function, Report};
+use flyonic::parity::cases::{self, CaseFile, EmitOptions, Function, Report};
 use std::path::{Path, PathBuf};
 
 fn temp_dir(name: &str) -> PathBuf {

@@ -1,7 +1,7 @@
 //! Every shipped training config in `configs/` parses and validates (unknown keys, wrong types and
 //! out-of-range values would be errors).
 
-use flyonic::trainer::config::TrainConfig;
+use flyonic::config::TrainConfig;
 use std::path::Path;
 
 #[test]

@@ -3,12 +3,12 @@
 //! a later phase, the phase in the CSV files, plots and checkpoint; the shipped curriculum and
 //! generalisation configs.
 
+use flyonic::checkpoint::Checkpoint;
+use flyonic::config::{InitLoad, TrainConfig};
+use flyonic::env::choice::EnvChoice;
 use flyonic::env::config::WaypointSource;
 use flyonic::env::{EnvKind, Phase};
-use flyonic::trainer::checkpoint::Checkpoint;
-use flyonic::trainer::config::{InitLoad, TrainConfig};
-use flyonic::trainer::env_factory::EnvChoice;
-use flyonic::trainer::{train, Silent, TrainObserver, TrainOptions};
+use flyonic::train::{train, Silent, TrainObserver, TrainOptions};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -133,8 +133,8 @@ impl TrainObserver for StopAt {
     fn on_update(
         &mut self,
         step: u64,
-        _: &flyonic::trainer::ppo::UpdateStats,
-        _: &flyonic::trainer::metrics::EpisodeAccumulator,
+        _: &flyonic::train::ppo::UpdateStats,
+        _: &flyonic::train::metrics::EpisodeAccumulator,
     ) {
         if step == self.0 {
             self.1.store(true, Ordering::SeqCst);
@@ -469,7 +469,7 @@ fn the_generalisation_configs_train_on_horizontal_courses_and_evaluate_on_the_of
                 panic!("{name}: trains on random courses")
             };
             assert_eq!(g.start, [11.0, 3.0, 0.4]);
-            use flyonic::path::Increment::{Constant, Uniform};
+            use flyonic::sim::path::Increment::{Constant, Uniform};
             assert_eq!(
                 g.increments,
                 [
@@ -564,8 +564,8 @@ env = { env = "office" }
 #[test]
 fn the_one_run_generalists_train_on_horizontal_courses_in_every_phase() {
     use flyonic::env::config::VelocityFrame;
-    use flyonic::path::WaypointGenerator;
-    use flyonic::trainer::curriculum::Advance;
+    use flyonic::sim::path::WaypointGenerator;
+    use flyonic::train::curriculum::Advance;
     let office = flyonic::env::EnvConfig::office();
     let body = shipped("office_generalisation_one_run.toml");
     let world = shipped("office_generalisation_one_run_world_velocity.toml");

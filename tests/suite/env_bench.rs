@@ -12,7 +12,7 @@ fn env_steps_per_second() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(20_000_000u64);
-    for (label, t) in flyonic::env::bench::standard(steps).unwrap() {
+    for (label, t) in flyonic::env::throughput::standard(steps).unwrap() {
         println!(
             "{label}  {:>12.0} steps/s  ({} steps in {:.3} s)",
             t.per_second(),
@@ -31,11 +31,14 @@ fn env_single_only() {
     let (mut best_p, mut best_e) = (0.0f64, 0.0f64);
     for _ in 0..5 {
         best_p = best_p.max(
-            flyonic::bench::crazyflie_physics(5_000_000, flyonic::integrate::RotationCoefficients::Series)
-                .per_second(),
+            flyonic::sim::throughput::crazyflie_physics(
+                5_000_000,
+                flyonic::sim::integrate::RotationCoefficients::Series,
+            )
+            .per_second(),
         );
         best_e = best_e.max(
-            flyonic::env::bench::quadrotor3d_single(&cfg, 5_000_000)
+            flyonic::env::throughput::quadrotor3d_single(&cfg, 5_000_000)
                 .unwrap()
                 .per_second(),
         );
@@ -62,7 +65,8 @@ fn env_vec_only() {
         }
         let mut best = 0.0f64;
         for _ in 0..3 {
-            let t = flyonic::env::bench::quadrotor3d_vec(&cfg, n, threads, 8_000_000 / n as u64).unwrap();
+            let t =
+                flyonic::env::throughput::quadrotor3d_vec(&cfg, n, threads, 8_000_000 / n as u64).unwrap();
             best = best.max(t.per_second());
         }
         println!(
@@ -119,7 +123,7 @@ fn env_optional_dynamics() {
     for _ in 0..5 {
         for (k, (_, c)) in configs.iter().enumerate() {
             rates[k].push(
-                flyonic::env::bench::quadrotor3d_single(c, 4_000_000)
+                flyonic::env::throughput::quadrotor3d_single(c, 4_000_000)
                     .unwrap()
                     .per_second(),
             );

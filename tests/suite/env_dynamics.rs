@@ -4,11 +4,11 @@
 //! tables are errors naming the field.
 
 use flyonic::env::config::EnvConfig;
-use flyonic::env::dynamics::Scales;
-use flyonic::env::rollout::replay_actions;
+use flyonic::env::flight::replay_actions;
+use flyonic::env::perturb::config::Scales;
 use flyonic::env::{env_rng, make_env, Environment, Quadrotor, Quadrotor3d, Vtol2d};
-use flyonic::model::rotor_thrust;
-use flyonic::params::CrazyflieParams;
+use flyonic::sim::model::rotor_thrust;
+use flyonic::sim::params::CrazyflieParams;
 use flyonic::Vec3;
 use rand::RngCore;
 use rand_chacha::ChaCha8Rng;

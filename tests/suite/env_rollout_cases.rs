@@ -2,7 +2,7 @@
 //! flyonic binary replays validation/rollout_*.json, and malformed rollout cases are errors
 //! that name the case and the field.
 
-use flyonic::cases::{self, CaseFile, EmitOptions, Function, RandomOptions, Report};
+use flyonic::parity::cases::{self, CaseFile, EmitOptions, Function, RandomOptions, Report};
 use std::process::Command;
 
 fn rollouts_only(n: usize, seed: u64, opt: RandomOptions) -> CaseFile {
@@ -67,7 +67,7 @@ fn random_rollouts_round_trip_through_emit_and_replay() {
 fn the_generator_is_seeded_and_respects_fixed_switches() {
     let opt = RandomOptions {
         gravity: Some([0.0, 0.0, 0.0]),
-        coefficients: Some(flyonic::params::Coefficients::Corrected),
+        coefficients: Some(flyonic::sim::params::Coefficients::Corrected),
         ..RandomOptions::mixed()
     };
     let a = rollouts_only(10, 9, opt);

@@ -11,10 +11,11 @@
 //! The C function takes `float` observations, so every observation is rounded to f32 first and
 //! the Rust policy is given the same (rounded) numbers.
 
+use flyonic::checkpoint::load_policy;
+use flyonic::env::EnvChoice;
 use flyonic::export::{c, ExportedPolicy};
 use flyonic::policy::RunningMeanStd;
 use flyonic::policy::{ActionSquash, Activation, ActorCritic, ActorCriticSpec, LogStdMode, Policy};
-use flyonic::trainer::{load_policy, EnvChoice};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};

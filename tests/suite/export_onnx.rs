@@ -11,8 +11,8 @@
 //! TypeProto tensor_type 1 (elem_type 1, shape 2); TensorShapeProto dim 1 (dim_value 1,
 //! dim_param 2).
 
+use flyonic::checkpoint::load_policy;
 use flyonic::export::{onnx, ExportedPolicy};
-use flyonic::trainer::load_policy;
 use std::path::Path;
 
 /// One decoded protobuf field value.

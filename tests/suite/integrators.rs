@@ -2,13 +2,13 @@
 //! matrix of docs/frames.md, and the options do what they say.
 
 use approx::assert_relative_eq;
-use flyonic::integrate::{
+use flyonic::sim::integrate::{
     rigid_body_quaternion, rigid_body_simple, rotation_damping_torque, QuaternionOptions, QuaternionState,
     RigidBodyState, SimpleOptions,
 };
-use flyonic::model::Wrench;
-use flyonic::params::CrazyflieParams;
-use flyonic::rotation::{orthonormality_error, rot_x, rot_y, rot_z, Quaternion};
+use flyonic::sim::model::Wrench;
+use flyonic::sim::params::CrazyflieParams;
+use flyonic::sim::rotation::{orthonormality_error, rot_x, rot_y, rot_z, Quaternion};
 use flyonic::{Mat3, Vec3};
 
 #[test]

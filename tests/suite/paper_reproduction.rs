@@ -5,8 +5,8 @@
 //! The expected values are transcribed from the original training scripts and RLZoo 0.5.12's PPO
 //! defaults as `docs/training.md` lists them, not read from the crate's own defaults.
 
+use flyonic::config::{ActionTiming, EntropyFormula, InitLoad, LrSchedule, SquashKind, TrainConfig};
 use flyonic::policy::{Activation, LogStdMode};
-use flyonic::trainer::config::{ActionTiming, EntropyFormula, InitLoad, LrSchedule, SquashKind, TrainConfig};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

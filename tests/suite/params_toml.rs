@@ -1,6 +1,6 @@
 //! Parameter sets: exact built-in values, derived inverse inertia, TOML loading and clear errors.
 
-use flyonic::params::{CrazyflieParams, ParamSet, VtolParams};
+use flyonic::sim::params::{CrazyflieParams, ParamSet, VtolParams};
 use flyonic::Mat3;
 
 #[test]

@@ -2,10 +2,10 @@
 //! Sources are given per test; none of these numbers was produced by this crate.
 
 use approx::assert_relative_eq;
-use flyonic::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
-use flyonic::model::{crazyflie_model, vtol_model};
-use flyonic::params::{CrazyflieParams, VtolParams};
-use flyonic::path::{calculate_progress, path_progress};
+use flyonic::sim::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
+use flyonic::sim::model::{crazyflie_model, vtol_model};
+use flyonic::sim::params::{CrazyflieParams, VtolParams};
+use flyonic::sim::path::{calculate_progress, path_progress};
 use flyonic::{Mat3, Vec3};
 
 /// docs/integrators.md, "A worked number" (an f64 hand transcription, not Julia output):

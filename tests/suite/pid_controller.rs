@@ -1,14 +1,14 @@
-//! The Crazyflie cascade (`flyonic::controller`): each loop, the Euler extraction, the mixing and
+//! The Crazyflie cascade (`flyonic::control`): each loop, the Euler extraction, the mixing and
 //! the yaw wrap against hand derivations, and the PID flying the office track. Every expected
 //! number is derived in the comment beside it; none comes from running the code under test.
 
-use flyonic::controller::crazyflie_cascade::wrap_yaw_error;
-use flyonic::controller::euler::euler_zyx;
-use flyonic::controller::mixing::power_distribution_legacy;
-use flyonic::controller::tune::{fly_lap, Candidate};
-use flyonic::controller::{CascadeParams, CrazyflieCascade, Pid, PidGains, PidPreset, RateFeedback};
+use flyonic::control::crazyflie_cascade::wrap_yaw_error;
+use flyonic::control::euler::euler_zyx;
+use flyonic::control::mixing::power_distribution_legacy;
+use flyonic::control::tune::{fly_lap, Candidate};
+use flyonic::control::{CascadeParams, CrazyflieCascade, Pid, PidGains, PidPreset, RateFeedback};
 use flyonic::env::config::EnvConfig;
-use flyonic::integrate::RigidBodyState;
+use flyonic::sim::integrate::RigidBodyState;
 use flyonic::{Mat3, Vec3};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -119,14 +119,14 @@ fn legacy_mixing_of_pure_axes() {
 fn mixing_signs_match_the_crazyflie_model_torques() {
     // The model's τ = (arm(T3 + T4 − T1 − T2), arm(T2 + T3 − T1 − T4), Q1 + Q3 − Q2 − Q4): positive
     // roll, pitch and yaw outputs must give positive torques about x, y and z.
-    let k = flyonic::params::CrazyflieParams::crazyflie().thrust;
+    let k = flyonic::sim::params::CrazyflieParams::crazyflie().thrust;
     for (axis, cmd) in [
         (0, [2000.0, 0.0, 0.0]),
         (1, [0.0, 2000.0, 0.0]),
         (2, [0.0, 0.0, 2000.0]),
     ] {
         let m = power_distribution_legacy(cmd[0], cmd[1], cmd[2], 37000.0);
-        let w = flyonic::model::crazyflie_model(&m, &k);
+        let w = flyonic::sim::model::crazyflie_model(&m, &k);
         for i in 0..3 {
             if i == axis {
                 assert!(w.torque_b[i] > 0.0, "axis {axis}: {:?}", w.torque_b);

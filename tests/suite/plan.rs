@@ -98,7 +98,12 @@ fn check_constraints(prob: &CourseProblem, pm: &PointMass, p: &Plan) {
 }
 
 fn office_problem(substeps: usize) -> CourseProblem {
-    CourseProblem::for_course(&EnvConfig::office(), &flyonic::path::office_track(), substeps).unwrap()
+    CourseProblem::for_course(
+        &EnvConfig::office(),
+        &flyonic::sim::path::office_track(),
+        substeps,
+    )
+    .unwrap()
 }
 
 /// The reference lap (tests/data/office_min_time_lap.csv): 107 env steps of the full vehicle,

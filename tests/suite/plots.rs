@@ -2,7 +2,7 @@
 //! attitude columns of the trajectory CSV.
 
 use flyonic::env::config::EnvConfig;
-use flyonic::env::rollout::{fly, Trajectory};
+use flyonic::env::flight::{fly, Trajectory};
 use flyonic::env::{env_rng, make_env, HoverController, RandomController};
 use flyonic::plot::curves::{render, wilson_interval};
 use flyonic::plot::line::{LineChart, Series};

@@ -10,10 +10,10 @@
 //! central differences of this transcription, on the f64 and on the f32 path; sharded gradient
 //! accumulation is compared with the unsharded gradient.
 
+use flyonic::config::{EntropyFormula, TrainConfig};
 use flyonic::policy::{Activation, ActorCritic, ActorCriticSpec, Adam, LogStdMode, Real};
-use flyonic::trainer::config::{EntropyFormula, TrainConfig};
-use flyonic::trainer::ppo::{loss_and_grad, Batch, LossParams, LossWorkspace, PpoUpdater};
-use flyonic::trainer::rollout::RolloutBuffer;
+use flyonic::train::ppo::{loss_and_grad, Batch, LossParams, LossWorkspace, PpoUpdater};
+use flyonic::train::rollout_buffer::RolloutBuffer;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -4,10 +4,10 @@
 //! The expected values of validation/ were not produced by this crate (see validation/README.md);
 //! the closed forms below are derived in the comments.
 
-use flyonic::cases::{self, CaseFile, FailureKind, Report};
-use flyonic::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
-use flyonic::model::{crazyflie_model, Wrench};
-use flyonic::params::{CrazyflieParams, VtolParams};
+use flyonic::parity::cases::{self, CaseFile, FailureKind, Report};
+use flyonic::sim::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
+use flyonic::sim::model::{crazyflie_model, Wrench};
+use flyonic::sim::params::{CrazyflieParams, VtolParams};
 use flyonic::{Mat3, Vec3};
 use std::path::PathBuf;
 

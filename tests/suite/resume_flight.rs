@@ -4,9 +4,10 @@
 //! --resume` of a quadrotor3d run writes the same metrics files as an uninterrupted run.
 //! Mismatched states are refused with errors naming what differs, leaving the env unchanged.
 
+use flyonic::config::TrainConfig;
 use flyonic::env::config::EnvConfig;
 use flyonic::env::{PlanarTailsitter, Quadrotor, VecEnv, VecEnvironment, Vehicle};
-use flyonic::trainer::{train, TrainConfig, TrainObserver, TrainOptions};
+use flyonic::train::{train, TrainObserver, TrainOptions};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};
@@ -179,7 +180,7 @@ fn mismatched_states_are_refused_and_leave_the_env_unchanged() {
     );
 
     // Not a flight state at all (the toy env's, garbage): a parse error, not a panic.
-    let toy = flyonic::trainer::toy_env::PointMassVec::new(&Default::default(), 4, 1);
+    let toy = flyonic::env::vec::point_mass::PointMassVec::new(&Default::default(), 4, 1);
     let e = err(q.load_state(&toy.save_state().unwrap()));
     assert!(e.contains("flight environment state does not parse"), "{e}");
     let e = err(q.load_state(&serde_json::json!([1, 2, 3])));

@@ -3,12 +3,12 @@
 //! quotient against the original's expression bit for bit, and the two against each other through
 //! whole integrator steps.
 
-use flyonic::integrate::{
+use flyonic::sim::integrate::{
     rigid_body_simple, rodrigues_coefficients, RigidBodyState, RotationCoefficients, SimpleOptions,
 };
-use flyonic::model::Wrench;
-use flyonic::params::CrazyflieParams;
-use flyonic::rotation::{rot_x, rot_y, rot_z};
+use flyonic::sim::model::Wrench;
+use flyonic::sim::params::CrazyflieParams;
+use flyonic::sim::rotation::{rot_x, rot_y, rot_z};
 use flyonic::Vec3;
 use rand::{Rng, SeedableRng};
 use std::f64::consts::FRAC_PI_4;

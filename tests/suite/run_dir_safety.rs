@@ -4,8 +4,8 @@
 
 #![cfg(unix)]
 
-use flyonic::trainer::checkpoint::Checkpoint;
-use flyonic::trainer::metrics::TRAIN_HEADER;
+use flyonic::checkpoint::Checkpoint;
+use flyonic::train::metrics::TRAIN_HEADER;
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};

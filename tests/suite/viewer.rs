@@ -2,7 +2,7 @@
 //! malformed or empty flight file gives a clear error and no page. The page itself is tested in a
 //! real browser by tests/browser/viewer_test.py.
 
-use flyonic::params::Coefficients;
+use flyonic::sim::params::Coefficients;
 use flyonic::view::{load, Scene};
 use std::path::{Path, PathBuf};
 

@@ -1,12 +1,12 @@
 //! Saving and restoring the episode in progress of a [`WaypointEnv`], for an exact
 //! `flyonic train --resume` (see `docs/training.md`). Not for the step path: it allocates.
 
-use crate::env::actuation::ActuationState;
 use crate::env::course::{Course, CourseState, Projection};
+use crate::env::perturb::state::ActuationState;
 use crate::env::waypoint_env::{Status, Vehicle, WaypointEnv};
 use crate::error::{Error, Result};
-use crate::integrate::RigidBodyState;
 use crate::io::json_f64::Num;
+use crate::sim::integrate::RigidBodyState;
 use crate::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
