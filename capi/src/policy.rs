@@ -2,7 +2,7 @@
 
 use crate::{create, deref, deref_mut, free, guard, slice, slice_mut, text, Want};
 use flyonic::checkpoint::load_policy;
-use flyonic::train::learner::{stream, STREAM_EVAL};
+use flyonic::policy::streams::{stream, STREAM_EVAL};
 use flyonic::Error;
 use rand_chacha::ChaCha8Rng;
 use std::ffi::{c_char, c_int};

@@ -14,7 +14,7 @@ use flyonic::eval::protocol::{
     check_episodes, check_policy_fits, env_table_for_kind, read_env_table, run_actor_episodes, run_episodes,
     EvalMetrics, MAX_EPISODES,
 };
-use flyonic::train::learner::{stream, STREAM_EVAL};
+use flyonic::policy::streams::{stream, STREAM_EVAL};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;

@@ -11,6 +11,7 @@
 use crate::errors::to_py;
 use crate::evaluate::metrics_dict;
 use flyonic::config::TrainConfig;
+use flyonic::plot::curves::PlotCurves;
 use flyonic::train::metrics::{EVAL_HEADER, PHASE_COLUMNS, TRAIN_HEADER};
 use flyonic::train::{train as run_training, TrainObserver, TrainOptions, TrainSummary};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError};
@@ -282,13 +283,14 @@ fn train<'py>(
                 tx: tx.clone(),
                 reply: reply_rx,
             };
-            let r =
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_training(cfg, opts, &mut fwd)))
-                    .unwrap_or_else(|_| {
-                        Err(flyonic::Error::Other(
-                            "internal error in the trainer (a bug; please report it)".into(),
-                        ))
-                    });
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                run_training(cfg, opts, &mut PlotCurves(&mut fwd))
+            }))
+            .unwrap_or_else(|_| {
+                Err(flyonic::Error::Other(
+                    "internal error in the trainer (a bug; please report it)".into(),
+                ))
+            });
             let _ = tx.send(Msg::Done(r));
         });
         // On an error here the channels close and the stop flag is set, so the trainer ends soon.

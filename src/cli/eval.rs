@@ -5,7 +5,7 @@ use flyonic::env::EnvChoice;
 use flyonic::eval::protocol::{
     check_episodes, check_policy_fits, env_table_for_kind, read_env_table, run_episodes, EvalMetrics,
 };
-use flyonic::train::learner::{stream, STREAM_EVAL};
+use flyonic::policy::streams::{stream, STREAM_EVAL};
 use flyonic::Error;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -127,7 +127,7 @@ pub fn run(args: FlyArgs) -> flyonic::Result<ExitCode> {
         r.check_course(&traj)?;
     }
     let reference = reference.map(|r| r.splits);
-    let mut files = traj.write_files(&args.out)?;
+    let mut files = flyonic::plot::trajectory::write_flight_files(&traj, &args.out)?;
     let splits_csv = args.out.join("splits.csv");
     flyonic::io::write_atomic(&splits_csv, splits.to_csv(reference.as_ref()).as_bytes())?;
     files.push(splits_csv);

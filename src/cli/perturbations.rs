@@ -61,7 +61,10 @@ pub fn run_robustness(
         }
         let (c, s) = (with(".csv"), with(".svg"));
         std::fs::write(&c, &csv).map_err(|e| Error::io(&c, e))?;
-        std::fs::write(&s, robustness::to_svg(spec.parameter, &rows)).map_err(|e| Error::io(&s, e))?;
+        flyonic::io::write_atomic(
+            &s,
+            flyonic::plot::robustness::sweep_svg(spec.parameter, &rows).as_bytes(),
+        )?;
         eprintln!("wrote {} and {}", c.display(), s.display());
     }
     Ok(())

@@ -2,6 +2,7 @@
 
 use super::progress::{say, ProgressObserver};
 use flyonic::config::TrainConfig;
+use flyonic::plot::curves::PlotCurves;
 use flyonic::train::{train, Silent, TrainObserver, TrainOptions};
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
@@ -200,7 +201,7 @@ pub fn run(args: TrainArgs) -> flyonic::Result<ExitCode> {
         bar = ProgressObserver::new();
         &mut bar
     };
-    let summary = train(&cfg, &opts, observer)?;
+    let summary = train(&cfg, &opts, &mut PlotCurves(observer))?;
     if summary.stopped {
         let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("flyonic"));
         let path_var = std::env::var_os("PATH");

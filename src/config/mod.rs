@@ -30,14 +30,17 @@
 //! episodes = 200
 //! env = { r_tol = 0.3 }        # optional: evaluate on another env (default: the training env)
 //!
-//! [[curriculum.phase]]         # optional: phases run in order (crate::train::curriculum)
+//! [[curriculum.phase]]         # optional: phases run in order (crate::config::curriculum)
 //! name = "slow"
 //! steps = 500_000
 //! ```
 
+pub mod curriculum;
+pub mod imitation;
+
+use crate::config::curriculum::Curriculum;
+use crate::config::imitation::ImitationConfig;
 use crate::policy::{Activation, ActorCriticSpec, LogStdMode};
-use crate::train::curriculum::Curriculum;
-use crate::train::imitation::ImitationConfig;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -112,12 +115,12 @@ pub struct TrainConfig {
     pub train: RunConfig,
     /// Periodic evaluation (docs/training.md, Evaluation protocol).
     pub eval: EvalConfig,
-    /// Phases run in order in one run ([`crate::train::curriculum`]; default: none, one phase of the
+    /// Phases run in order in one run ([`crate::config::curriculum`]; default: none, one phase of the
     /// config as it is).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub curriculum: Option<Curriculum>,
     /// A behaviour-cloning term towards a recorded lap added to the PPO loss
-    /// ([`crate::train::imitation`]; default: none).
+    /// (the trainer adds it; default: none).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub imitation: Option<ImitationConfig>,
 }

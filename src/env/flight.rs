@@ -10,7 +10,6 @@ use crate::Vec3;
 use rand::RngCore;
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// One recorded instant (index 0 is the state after reset).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -225,28 +224,6 @@ impl Trajectory {
     pub fn to_json(&self) -> Result<String> {
         serde_json::to_string_pretty(self)
             .map_err(|e| Error::Other(format!("cannot write the trajectory: {e}")))
-    }
-
-    /// Write `trajectory.csv`, `trajectory.json`, `trajectory.svg` (path and speed),
-    /// `attitude.svg` and `actions.svg` (rotor commands) into `dir` (created if needed); returns
-    /// the paths.
-    pub fn write_files(&self, dir: &Path) -> Result<Vec<std::path::PathBuf>> {
-        use crate::plot::trajectory::{actions_svg, attitude_svg, svg};
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let files = [
-            ("trajectory.csv", self.to_csv()),
-            ("trajectory.json", self.to_json()?),
-            ("trajectory.svg", svg(self)),
-            ("attitude.svg", attitude_svg(self)),
-            ("actions.svg", actions_svg(self)),
-        ];
-        let mut paths = Vec::with_capacity(files.len());
-        for (name, text) in files {
-            let f = dir.join(name);
-            std::fs::write(&f, text).map_err(|e| Error::io(&f, e))?;
-            paths.push(f);
-        }
-        Ok(paths)
     }
 }
 

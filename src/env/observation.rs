@@ -4,6 +4,7 @@
 use crate::env::config::{NextNextAfterLast, VelocityFrame};
 use crate::env::course::Course;
 use crate::sim::integrate::RigidBodyState;
+use crate::{Error, Result};
 
 /// Length of the 3D observation.
 pub const OBS_DIM_3D: usize = 21;
@@ -35,12 +36,20 @@ pub const NAMES_3D: [&str; OBS_DIM_3D] = [
     "next.z - target.z",
 ];
 
+/// The 3D entries that change meaning with `lookahead_targets`: the world x and y with 2 targets
+/// ahead, the horizontal part of the third target's segment `w[cp+2] − w[cp+1]` with 3.
+pub const LOOKAHEAD3_ENTRIES: [usize; 2] = [0, 1];
+
+/// The 3D entries of the horizontal part of the next segment, `w[cp+1] − w[cp]`: the same kind of
+/// quantity as [`LOOKAHEAD3_ENTRIES`] with 3 targets ahead, one target earlier.
+pub const NEXT_SEGMENT_XY_ENTRIES: [usize; 2] = [18, 19];
+
 /// Names of the 3D observation entries with `lookahead_targets = 3`: entries 0 and 1 show the
 /// horizontal part of the third target's segment instead of the world x and y.
 pub const NAMES_3D_LOOKAHEAD3: [&str; OBS_DIM_3D] = {
     let mut n = NAMES_3D;
-    n[0] = "after_next.x - next.x";
-    n[1] = "after_next.y - next.y";
+    n[LOOKAHEAD3_ENTRIES[0]] = "after_next.x - next.x";
+    n[LOOKAHEAD3_ENTRIES[1]] = "after_next.y - next.y";
     n
 };
 
@@ -55,6 +64,24 @@ const fn with_world_velocity(mut n: [&'static str; OBS_DIM_3D]) -> [&'static str
     n[10] = "v_W.y";
     n[11] = "v_W.z";
     n
+}
+
+/// Refuse a warm start (or an evaluation) across a change of `velocity_frame`: the velocity
+/// entries would hold another quantity, and no weight surgery maps `v_B` to `R_W·v_B`.
+/// `source` says what the policy is, for the error.
+pub fn check_velocity_frame(trained: VelocityFrame, to: VelocityFrame, source: &str) -> Result<()> {
+    if trained == to {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        "env.velocity_frame",
+        format!("\"{}\"", to.name()),
+        format!(
+            "{source} was trained with velocity_frame = \"{}\": the velocity entries would hold \
+             another quantity; set it in the env",
+            trained.name()
+        ),
+    ))
 }
 
 /// The names of the 3D observation entries for `lookahead_targets` (2 or 3) and the velocity frame.

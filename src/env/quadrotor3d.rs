@@ -49,8 +49,11 @@ impl Vehicle for Quadrotor {
     const ACTION_DIM: usize = 4;
     const Z_MIN: f64 = -1.0;
     const FALL_HEIGHT: f64 = 0.0;
-    const OBS_NAMES: &'static [&'static str] = &observation::NAMES_3D;
     const ACTION_NAMES: &'static [&'static str] = &["motor 1", "motor 2", "motor 3", "motor 4"];
+
+    fn observation_names(cfg: &EnvConfig) -> &'static [&'static str] {
+        observation::names_3d(cfg.lookahead_targets, cfg.velocity_frame)
+    }
 
     fn from_config(cfg: &EnvConfig) -> Result<Self> {
         expect_kind(cfg, &[EnvKind::Quadrotor3d, EnvKind::Office], "Quadrotor3d")?;

@@ -37,9 +37,12 @@ impl Vehicle for PlanarTailsitter {
     const ACTION_DIM: usize = 2;
     const Z_MIN: f64 = -5.0;
     const FALL_HEIGHT: f64 = -2.0;
-    const OBS_NAMES: &'static [&'static str] = &observation::NAMES_2D;
     const ACTION_NAMES: &'static [&'static str] =
         &["right rotor thrust f_r [N]", "left rotor thrust f_l [N]"];
+
+    fn observation_names(_cfg: &EnvConfig) -> &'static [&'static str] {
+        &observation::NAMES_2D
+    }
 
     fn from_config(cfg: &EnvConfig) -> Result<Self> {
         expect_kind(cfg, &[EnvKind::Vtol2d], "Vtol2d")?;

@@ -33,8 +33,9 @@ pub trait Vehicle: Clone + Send + std::fmt::Debug + 'static {
     const Z_MIN: f64;
     /// The fall penalty is paid below this height \[m\].
     const FALL_HEIGHT: f64;
-    /// Names of the observation entries.
-    const OBS_NAMES: &'static [&'static str];
+    /// Names of the observation entries of an env with config `cfg` (its look-ahead and velocity
+    /// frame choose the layout).
+    fn observation_names(cfg: &EnvConfig) -> &'static [&'static str];
     /// Names of the action entries.
     const ACTION_NAMES: &'static [&'static str];
 
@@ -661,11 +662,7 @@ impl<V: Vehicle> Environment for WaypointEnv<V> {
             observation_space: BoxSpace::unbounded(V::OBS_DIM),
             action_space: declared,
             effective_action_space: effective,
-            observation_names: if V::OBS_DIM == crate::env::observation::OBS_DIM_3D {
-                crate::env::observation::names_3d(self.cfg.lookahead_targets, self.cfg.velocity_frame)
-            } else {
-                V::OBS_NAMES
-            },
+            observation_names: V::observation_names(&self.cfg),
             action_names: V::ACTION_NAMES,
         }
     }

@@ -3,8 +3,8 @@
 
 use crate::checkpoint::{load_policy, LoadedPolicy};
 use crate::env::Controller;
+use crate::policy::streams::{stream, STREAM_EVAL};
 use crate::policy::Policy;
-use crate::train::learner::{stream, STREAM_EVAL};
 use crate::Result;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;

@@ -133,8 +133,8 @@ pub fn check_policy_fits(
 /// with: as many targets ahead (`lookahead_targets`) and the same `velocity_frame` (the same
 /// entries mean something else otherwise).
 pub fn check_layout_fits(loaded: &LoadedPolicy, path: &Path, choice: &EnvChoice) -> Result<()> {
-    let env = crate::train::warm_start::trained_env(&loaded.config)?;
-    crate::train::warm_start::check_velocity_frame(
+    let env = loaded.config.trained_env()?;
+    crate::env::observation::check_velocity_frame(
         env.velocity_frame(),
         choice.velocity_frame(),
         &path.display().to_string(),

@@ -11,9 +11,8 @@
 use crate::env::perturb::config::PARAMETERS;
 use crate::env::EnvChoice;
 use crate::eval::protocol::{run_episodes, EvalMetrics};
-use crate::plot::line::{LineChart, Series};
+use crate::policy::streams::{stream, STREAM_EVAL};
 use crate::policy::Policy;
-use crate::train::learner::{stream, STREAM_EVAL};
 use crate::{Error, Result};
 use std::fmt::Write as _;
 
@@ -41,7 +40,7 @@ impl Swept {
         }
     }
 
-    fn axis_label(self) -> String {
+    pub fn axis_label(self) -> String {
         match self {
             Swept::Scale(n) => format!("{n} scale"),
             Swept::MotorTimeConstant => "motor time constant [s]".into(),
@@ -246,52 +245,6 @@ pub fn to_csv(parameter: Swept, rows: &[SweepRow]) -> String {
     s
 }
 
-/// Three line charts stacked in one SVG: success rate, average completion time and average
-/// velocity over the swept value.
-pub fn to_svg(parameter: Swept, rows: &[SweepRow]) -> String {
-    let x = parameter.axis_label();
-    let series = |name: &str, f: fn(&EvalMetrics) -> f64| {
-        vec![Series::new(
-            name,
-            rows.iter().map(|r| (r.value, f(&r.metrics))).collect(),
-        )]
-    };
-    let mut rate = LineChart::new(
-        &format!("Success rate over {x}"),
-        &x,
-        "success rate",
-        series("success rate", |m| m.success_rate),
-    );
-    rate.y_range = Some((0.0, 1.0));
-    let of_successes = |what: &str, y: &str, f: fn(&EvalMetrics) -> f64| {
-        let mut c = LineChart::new(
-            &format!("Average {what} of the successes"),
-            &x,
-            y,
-            series(&format!("avg {what}"), f),
-        );
-        c.empty_note = "no successful flight".into();
-        c
-    };
-    let time = of_successes("completion time", "t [s]", |m| m.avg_completion_time);
-    let velocity = of_successes("velocity", "v [m/s]", |m| m.avg_velocity);
-    let charts = [rate, time, velocity].map(|c| c.to_svg());
-    const CHART_HEIGHT: usize = 400;
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"640\" height=\"{h}\" viewBox=\"0 0 640 {h}\">\n",
-        h = CHART_HEIGHT * charts.len()
-    );
-    for (i, c) in charts.iter().enumerate() {
-        s.push_str(&c.replacen(
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" ",
-            &format!("<svg y=\"{}\" ", i * CHART_HEIGHT),
-            1,
-        ));
-    }
-    s.push_str("</svg>\n");
-    s
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -348,7 +301,7 @@ mod tests {
     }
 
     #[test]
-    fn csv_and_svg_hold_every_value() {
+    fn the_csv_holds_every_value() {
         let m = |rate: f64, t: f64| EvalMetrics {
             episodes: 10,
             success_rate: rate,
@@ -372,8 +325,5 @@ mod tests {
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines[1], "mass,0.8,10,1,2,2,2,1");
         assert_eq!(lines[2], "mass,1.2,10,0,NaN,NaN,NaN,1");
-        let svg = to_svg(Swept::Scale("mass"), &rows);
-        assert_eq!(svg.matches("<svg").count(), 4);
-        assert!(svg.contains("<svg y=\"800\" ") && svg.contains("mass scale"));
     }
 }

@@ -114,7 +114,7 @@ pub fn gaps(
     })
 }
 
-/// The threads [`crate::eval::protocol::optimality_gap`] (`flyonic eval`, Python's `evaluate`)
+/// The threads the optimality gap of `flyonic eval` and Python's `evaluate`
 /// plans on: every available core (the bounds do not depend on it).
 pub fn every_core() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())

@@ -16,11 +16,49 @@
 //! young run shows curves before its evaluations do. In a run with a curriculum every chart marks
 //! the start of each phase after the first with a dashed vertical line labelled with its name.
 
+use crate::eval::protocol::EvalMetrics;
 use crate::io::write_atomic;
 use crate::plot::line::{Band, LineChart, Marker, Series};
-use crate::train::metrics::{read_columns, EVAL_HEADER};
+use crate::train::metrics::{read_columns, EpisodeAccumulator, EVAL_HEADER};
+use crate::train::ppo::UpdateStats;
+use crate::train::run::{TrainObserver, TrainSummary};
 use crate::Result;
 use std::path::Path;
+
+/// An observer that redraws the run's curves ([`render_with_phases`]) after each evaluation and
+/// passes every event on to `inner`: what `flyonic train` and Python's `flyonic.train` run with.
+pub struct PlotCurves<'a>(pub &'a mut dyn TrainObserver);
+
+impl TrainObserver for PlotCurves<'_> {
+    fn on_start(&mut self, step: u64, total: u64, num_envs: usize) {
+        self.0.on_start(step, total, num_envs)
+    }
+    fn on_progress(&mut self, step: u64) {
+        self.0.on_progress(step)
+    }
+    fn on_update(&mut self, step: u64, stats: &UpdateStats, episodes: &EpisodeAccumulator) {
+        self.0.on_update(step, stats, episodes)
+    }
+    fn on_eval(&mut self, step: u64, metrics: &EvalMetrics) {
+        self.0.on_eval(step, metrics)
+    }
+    fn on_metrics_written(&mut self, out: &Path, phases: &[(f64, String)]) -> Result<()> {
+        render_with_phases(out, phases)?;
+        self.0.on_metrics_written(out, phases)
+    }
+    fn on_csv_row(&mut self, file: &'static str, row: &[String]) {
+        self.0.on_csv_row(file, row)
+    }
+    fn on_checkpoint(&mut self, step: u64, path: &Path) {
+        self.0.on_checkpoint(step, path)
+    }
+    fn on_message(&mut self, msg: &str) {
+        self.0.on_message(msg)
+    }
+    fn on_finish(&mut self, summary: &TrainSummary) {
+        self.0.on_finish(summary)
+    }
+}
 
 /// z of the two-sided 95 % normal quantile.
 const Z95: f64 = 1.959_963_984_540_054;

@@ -9,6 +9,7 @@
 
 pub mod curves;
 pub mod line;
+pub mod robustness;
 pub mod trajectory;
 
 /// Tick positions: the 1-2-5 step nearest to `(hi − lo)/target` (in log scale), multiples of it

@@ -14,7 +14,9 @@ use crate::env::config::EnvKind;
 use crate::env::flight::{Trajectory, TrajectoryPoint};
 use crate::plot::line::{LineChart, Series, COLORS};
 use crate::plot::{escape, nice_ticks, tick_labels};
+use crate::{Error, Result};
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
 const PANEL: f64 = 360.0;
 const MARGIN: f64 = 48.0;
@@ -384,7 +386,28 @@ fn legend(s: &mut String, y: f64) {
     }
 }
 
-/// The SVG document of the path and speed plot of `traj`.
+/// Write `trajectory.csv`, `trajectory.json`, `trajectory.svg` (path and speed),
+/// `attitude.svg` and `actions.svg` (rotor commands) into `dir` (created if needed); returns
+/// the paths.
+pub fn write_flight_files(traj: &Trajectory, dir: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let files = [
+        ("trajectory.csv", traj.to_csv()),
+        ("trajectory.json", traj.to_json()?),
+        ("trajectory.svg", svg(traj)),
+        ("attitude.svg", attitude_svg(traj)),
+        ("actions.svg", actions_svg(traj)),
+    ];
+    let mut paths = Vec::with_capacity(files.len());
+    for (name, text) in files {
+        let f = dir.join(name);
+        crate::io::write_atomic(&f, text.as_bytes())?;
+        paths.push(f);
+    }
+    Ok(paths)
+}
+
+/// The flights path and speed as one SVG (module docs).
 pub fn svg(traj: &Trajectory) -> String {
     let planar = traj.env == EnvKind::Vtol2d;
     let panels = if planar { 2.0 } else { 3.0 };

@@ -19,6 +19,7 @@ pub mod gaussian;
 pub mod mlp;
 pub mod obs_norm;
 pub mod scalar;
+pub mod streams;
 
 pub use acting::{Acting, ActionSquash, Policy};
 pub use actor_critic::{ActorCritic, ActorCriticSpec, LogStdMode, TensorInfo};

@@ -17,52 +17,16 @@
 //! training env (its nominal model: without `reference_starts`, `[randomize]`, `[noise]`,
 //! `[motor]`, `[delay]`) when the learner is built, as `reference_starts` replays them.
 
+use crate::config::imitation::ImitationConfig;
 use crate::env::choice::prefix_env;
 use crate::env::config::EnvConfig;
-use crate::env::reference_starts::{check_lap_file, read_lap_actions};
+use crate::env::reference_starts::read_lap_actions;
 use crate::env::{EnvKind, PlanarTailsitter, Quadrotor, Vehicle, WaypointEnv};
 use crate::policy::{ActionSquash, ActorCritic, MlpWorkspace, RunningMeanStd};
 use crate::{Error, Result};
-use serde::{Deserialize, Serialize};
 
 /// Margin that keeps the tanh inverse finite for actions at the bounds.
 const TANH_MARGIN: f64 = 1e-3;
-
-/// The `[imitation]` table of a training config.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ImitationConfig {
-    /// CSV of the lap's actions, in the format of `reference_starts.actions`
-    /// (docs/environments.md, Reference starts); a relative path is taken from the working
-    /// directory.
-    pub actions: String,
-    /// Weight of the imitation term at the first update, ≥ 0.
-    pub weight: f64,
-    /// Factor of the weight per update, in (0, 1] (1: constant).
-    pub decay: f64,
-}
-
-impl ImitationConfig {
-    /// Check the values (the file is read when the learner is built).
-    pub fn validate(&self) -> Result<()> {
-        if !(self.weight.is_finite() && self.weight >= 0.0) {
-            return Err(Error::invalid(
-                "imitation.weight",
-                self.weight,
-                "must be finite and >= 0",
-            ));
-        }
-        if !(self.decay > 0.0 && self.decay <= 1.0) {
-            return Err(Error::invalid("imitation.decay", self.decay, "must be in (0, 1]"));
-        }
-        check_lap_file("imitation", &self.actions)
-    }
-
-    /// The weight of update `u` (0-based): `weight · decay^u`.
-    pub fn weight_at(&self, update: u64) -> f64 {
-        self.weight * self.decay.powf(update as f64)
-    }
-}
 
 /// The demonstration of a run: the lap's observations and target pre-squash actions, and the
 /// buffers of its forward and backward pass (allocated once).
@@ -239,8 +203,11 @@ mod tests {
 
     fn demo_and_net() -> (Demonstration, ActorCritic<f32>) {
         let cfg = office_cfg("");
-        let net = ActorCritic::<f32>::new(&cfg.network_spec(21, 4), &mut crate::train::learner::stream(3, 0))
-            .unwrap();
+        let net = ActorCritic::<f32>::new(
+            &cfg.network_spec(21, 4),
+            &mut crate::policy::streams::stream(3, 0),
+        )
+        .unwrap();
         let env = match crate::env::EnvChoice::parse(&cfg.env).unwrap() {
             crate::env::EnvChoice::Flight(e) => e,
             _ => unreachable!(),

@@ -16,30 +16,14 @@
 use crate::config::{ActionTiming, LrSchedule, TrainConfig};
 use crate::env::choice::EnvChoice;
 use crate::env::VecEnvironment;
+use crate::policy::streams::{stream, STREAM_INIT, STREAM_POLICY, STREAM_SHUFFLE};
 use crate::policy::{Acting, ActionSquash, ActorCritic, Adam, Policy, RunningMeanStd};
 use crate::train::imitation::Demonstration;
 use crate::train::ppo::{PpoUpdater, UpdateStats};
 use crate::train::rollout_buffer::RolloutBuffer;
 use crate::{Error, Result};
-use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
-
-/// Stream numbers of the learner's RNGs.
-pub const STREAM_INIT: u64 = 0;
-/// See [`STREAM_INIT`].
-pub const STREAM_POLICY: u64 = 1;
-/// See [`STREAM_INIT`].
-pub const STREAM_SHUFFLE: u64 = 2;
-/// Stream of the evaluation's action noise (seeded with `eval.seed`).
-pub const STREAM_EVAL: u64 = 3;
-
-/// A seeded stream.
-pub fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
-    let mut r = ChaCha8Rng::seed_from_u64(seed);
-    r.set_stream(stream);
-    r
-}
 
 /// Wall time spent in each phase (for benchmarks and the progress line).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -325,9 +309,15 @@ mod tests {
     fn eval_success(l: &Learner) -> f64 {
         let mut env = PointMassVec::new(&PointMassConfig::default(), 8, 999);
         let mut p = l.policy();
-        evaluate(&mut p, &mut env, 64, true, &mut stream(5, STREAM_EVAL))
-            .unwrap()
-            .success_rate
+        evaluate(
+            &mut p,
+            &mut env,
+            64,
+            true,
+            &mut stream(5, crate::policy::streams::STREAM_EVAL),
+        )
+        .unwrap()
+        .success_rate
     }
 
     /// PPO on the 1-D point mass: the deterministic policy goes from mostly failing to reaching

@@ -4,6 +4,7 @@
 pub mod curriculum;
 pub mod imitation;
 pub mod learner;
+pub mod learner_checkpoint;
 pub mod metrics;
 pub mod ppo;
 pub mod rollout_buffer;

@@ -9,7 +9,8 @@
 //! OUT/checkpoints/step_<N>.safetensors every `train.checkpoint_every` vector steps (if kept)
 //! OUT/train.csv                        one row per PPO update
 //! OUT/eval.csv                         one row per evaluation (docs/training.md)
-//! OUT/plots/*.svg                     curves of eval.csv and train.csv (`crate::plot::curves`)
+//! OUT/plots/*.svg                     curves of eval.csv and train.csv (drawn by the front end
+//!                                     after each evaluation, TrainObserver::on_metrics_written)
 //! OUT/tensorboard/events.out.tfevents.* the same scalars for TensorBoard
 //! ```
 //! Each loop iteration is one [`Learner::step`] (one vector step). After it: a `train.csv` row if
@@ -41,15 +42,18 @@
 //!   loop: the checkpoint holds the state before the evaluation, marked as owing it, and `resume`
 //!   runs that evaluation first, so the CSV files stay those of an uninterrupted run.
 
-use crate::checkpoint::{self, Checkpoint};
+use crate::checkpoint::Checkpoint;
+use crate::config::curriculum::Advance;
 use crate::config::{InitLoad, TrainConfig};
 use crate::env::choice::EnvChoice;
 use crate::env::{EpisodeSummary, VecEnvironment};
 use crate::eval::protocol::{evaluate, EvalMetrics};
 use crate::io::json_f64::Num;
 use crate::io::write_atomic;
-use crate::train::curriculum::{Advance, CurriculumState};
-use crate::train::learner::{stream, Learner, PhaseTimes, STREAM_EVAL, STREAM_POLICY, STREAM_SHUFFLE};
+use crate::policy::streams::{stream, STREAM_EVAL, STREAM_POLICY, STREAM_SHUFFLE};
+use crate::train::curriculum::CurriculumState;
+use crate::train::learner::{Learner, PhaseTimes};
+use crate::train::learner_checkpoint;
 use crate::train::metrics::{
     self, eval_row, train_row, CsvLog, EpisodeAccumulator, EVAL_HEADER, TRAIN_HEADER,
 };
@@ -73,6 +77,12 @@ pub trait TrainObserver {
     fn on_update(&mut self, _step: u64, _stats: &UpdateStats, _episodes: &EpisodeAccumulator) {}
     /// An evaluation finished at `step`.
     fn on_eval(&mut self, _step: u64, _metrics: &EvalMetrics) {}
+    /// The run's metrics files in `out` gained an evaluation row (called just before
+    /// [`Self::on_eval`]): the moment to redraw what is drawn from them, such as the run's plots.
+    /// `phases` holds the vector step at which each phase after the first began, with its name. An error stops the run.
+    fn on_metrics_written(&mut self, _out: &Path, _phases: &[(f64, String)]) -> Result<()> {
+        Ok(())
+    }
     /// A row was appended to `file` (`"train.csv"` with the columns [`TRAIN_HEADER`], or
     /// `"eval.csv"` with [`EVAL_HEADER`], each followed by [`metrics::PHASE_COLUMNS`] in a run
     /// with a curriculum), as written there.
@@ -455,7 +465,7 @@ impl Run<'_> {
         if let Some(c) = self.state.curriculum.as_mut().filter(|_| due) {
             c.record_eval(rule, m.success_rate);
         }
-        crate::plot::curves::render_with_phases(&self.out, &self.phase_marks())?;
+        self.observer.on_metrics_written(&self.out, &self.phase_marks())?;
         self.observer.on_eval(step, &m);
         Ok(true)
     }
@@ -552,7 +562,7 @@ impl Run<'_> {
         self.eval_csv.flush()?;
         let path = self.checkpoint_path();
         let run = serde_json::to_value(&self.state).map_err(|e| Error::Other(e.to_string()))?;
-        let bytes = checkpoint::encode(
+        let bytes = learner_checkpoint::encode(
             &self.learner,
             self.choice.kind_name(),
             &self.obs,
@@ -723,10 +733,10 @@ fn init_from(
         ));
     }
     let (trained, first) = (
-        crate::train::warm_start::trained_env(&ck.config)?,
+        ck.config.trained_env()?,
         EnvChoice::parse(&cfg.phase_config(0).env)?,
     );
-    crate::train::warm_start::check_velocity_frame(
+    crate::env::observation::check_velocity_frame(
         trained.velocity_frame(),
         first.velocity_frame(),
         &format!("train.init_from {}", path.display()),
@@ -1095,9 +1105,7 @@ mod tests {
         let ea: Vec<String> = read(&a, "eval.csv").lines().map(String::from).collect();
         let ec: Vec<String> = read(&c, "eval.csv").lines().map(String::from).collect();
         assert_eq!(ea.last(), ec.last());
-        assert!(
-            a.join("plots/success_rate.svg").exists() && !a.join("checkpoints/step_640.safetensors").exists()
-        );
+        assert!(a.join("eval.csv").exists() && !a.join("checkpoints/step_640.safetensors").exists());
         let wa = Checkpoint::read(&a.join("checkpoint.safetensors")).unwrap();
         let wc = Checkpoint::read(&c.join("checkpoint.safetensors")).unwrap();
         assert_eq!(wa.policy().unwrap().net.params, wc.policy().unwrap().net.params);
@@ -1419,7 +1427,7 @@ mod tests {
         let mut l = Learner::new(&cfg, 2, 1).unwrap();
         let obs = ck.restore(&mut l).unwrap();
         let garbled = Some(serde_json::json!({"format": "something else"}));
-        checkpoint::save(&p, &l, "point_mass", &obs, garbled, ck.meta.run.clone()).unwrap();
+        learner_checkpoint::save(&p, &l, "point_mass", &obs, garbled, ck.meta.run.clone()).unwrap();
         let more = toy(200);
         let e = train(&more, &resume_opts(&d), &mut Silent)
             .unwrap_err()

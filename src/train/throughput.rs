@@ -162,9 +162,9 @@ pub fn bench_networks(obs_dim: usize, action_dim: usize, hidden: &[usize]) -> Re
     cfg.policy.hidden = hidden.to_vec();
     let net = ActorCritic::<f32>::new(
         &cfg.network_spec(obs_dim, action_dim),
-        &mut crate::train::learner::stream(1, 0),
+        &mut crate::policy::streams::stream(1, 0),
     )?;
-    let mut rng = crate::train::learner::stream(2, 0);
+    let mut rng = crate::policy::streams::stream(2, 0);
     let rows = 2048;
     let obs: Vec<f64> = (0..rows * obs_dim).map(|_| rng.random_range(-1.0..1.0)).collect();
     let mut acting = Acting::new(&net, 8);

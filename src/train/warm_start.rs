@@ -9,41 +9,9 @@
 //! normaliser statistics of entries 18 and 19 (`w[cp+1] − w[cp]`, the same kind of quantity one
 //! target earlier), so that the new inputs arrive at a scale the first layer can learn from.
 
-use crate::config::TrainConfig;
-use crate::env::choice::EnvChoice;
-use crate::env::config::VelocityFrame;
+use crate::env::observation::{LOOKAHEAD3_ENTRIES, NEXT_SEGMENT_XY_ENTRIES};
 use crate::train::learner::Learner;
 use crate::{Error, Result};
-
-/// Observation entries that change meaning between 2 and 3 targets ahead.
-pub const CHANGED_ENTRIES: [usize; 2] = [0, 1];
-/// The entries whose normaliser statistics the changed ones start from.
-pub const STATS_FROM: [usize; 2] = [18, 19];
-
-/// The env of the last phase of a run with config `cfg`: the observation layout its policy
-/// reads (`lookahead_targets`, `velocity_frame`; every env of a run has the same).
-pub fn trained_env(cfg: &TrainConfig) -> Result<EnvChoice> {
-    let last = cfg.phases().len().saturating_sub(1);
-    EnvChoice::parse(&cfg.phase_config(last).env)
-}
-
-/// Refuse a warm start (or an evaluation) across a change of `velocity_frame`: the velocity
-/// entries would hold another quantity, and no weight surgery maps `v_B` to `R_W·v_B`.
-/// `source` says what the policy is, for the error.
-pub fn check_velocity_frame(trained: VelocityFrame, to: VelocityFrame, source: &str) -> Result<()> {
-    if trained == to {
-        return Ok(());
-    }
-    Err(Error::invalid(
-        "env.velocity_frame",
-        format!("\"{}\"", to.name()),
-        format!(
-            "{source} was trained with velocity_frame = \"{}\": the velocity entries would hold \
-             another quantity; set it in the env",
-            trained.name()
-        ),
-    ))
-}
 
 /// Prepare `learner` (just loaded from a checkpoint whose training env showed `from` targets
 /// ahead) for an env that shows `to`. Returns a message for the log when it changed anything.
@@ -65,7 +33,7 @@ pub fn adapt_lookahead(learner: &mut Learner, from: usize, to: usize) -> Result<
             };
             for (w, cols, rows) in [first(learner.net.actor()), first(learner.net.critic())] {
                 for row in 0..rows {
-                    for c in CHANGED_ENTRIES {
+                    for c in LOOKAHEAD3_ENTRIES {
                         let i = w + row * cols + c;
                         learner.net.params[i] = 0.0;
                         learner.adam.m[i] = 0.0;
@@ -74,7 +42,7 @@ pub fn adapt_lookahead(learner: &mut Learner, from: usize, to: usize) -> Result<
                 }
             }
             if let Some(s) = learner.obs_norm.as_mut() {
-                for (c, f) in CHANGED_ENTRIES.into_iter().zip(STATS_FROM) {
+                for (c, f) in LOOKAHEAD3_ENTRIES.into_iter().zip(NEXT_SEGMENT_XY_ENTRIES) {
                     s.mean[c] = s.mean[f];
                     s.var[c] = s.var[f];
                 }

@@ -8,6 +8,7 @@ use flyonic::config::{InitLoad, TrainConfig};
 use flyonic::env::choice::EnvChoice;
 use flyonic::env::config::WaypointSource;
 use flyonic::env::{EnvKind, Phase};
+use flyonic::plot::curves::PlotCurves;
 use flyonic::train::{train, Silent, TrainObserver, TrainOptions};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -158,7 +159,7 @@ impl TrainObserver for StopAt {
 #[test]
 fn a_curriculum_equals_its_configs_run_one_after_the_other_and_resumes_exactly_in_a_later_phase() {
     let a = dir("A");
-    let sa = train(&parse(TOY), &opts(&a), &mut Silent).unwrap();
+    let sa = train(&parse(TOY), &opts(&a), &mut PlotCurves(&mut Silent)).unwrap();
     assert_eq!(
         (sa.steps, sa.updates),
         (300, 4),
@@ -174,7 +175,7 @@ fn a_curriculum_equals_its_configs_run_one_after_the_other_and_resumes_exactly_i
 
     let c = dir("C");
     let mut messages = StopAt(u64::MAX, Arc::new(AtomicBool::new(false)), Vec::new());
-    let sc = train(&curriculum(800), &opts(&c), &mut messages).unwrap();
+    let sc = train(&curriculum(800), &opts(&c), &mut PlotCurves(&mut messages)).unwrap();
     assert_eq!(sc.steps, 800);
     for m in [
         "phase 1 `b` starts at step 300 (restart: fresh episodes and streams of seed 9)",
@@ -563,9 +564,9 @@ env = { env = "office" }
 /// reads the office track); the two configs differ in the velocity frame and nothing else.
 #[test]
 fn the_one_run_generalists_train_on_horizontal_courses_in_every_phase() {
+    use flyonic::config::curriculum::Advance;
     use flyonic::env::config::VelocityFrame;
     use flyonic::sim::path::WaypointGenerator;
-    use flyonic::train::curriculum::Advance;
     let office = flyonic::env::EnvConfig::office();
     let body = shipped("office_generalisation_one_run.toml");
     let world = shipped("office_generalisation_one_run_world_velocity.toml");

@@ -187,6 +187,6 @@ fn evaluations_fly_from_the_real_start() {
     let cfg = flyonic::config::TrainConfig::from_toml_str(&text, std::path::Path::new("t.toml")).unwrap();
     assert!(cfg.env.contains_key("reference_starts"));
     assert!(!cfg.eval_env_table().contains_key("reference_starts"));
-    let flown = flyonic::train::curriculum::without_training_devices(cfg.env.clone());
+    let flown = flyonic::config::curriculum::without_training_devices(cfg.env.clone());
     assert!(!flown.contains_key("reference_starts") && flown.get("env") == cfg.env.get("env"));
 }
