@@ -2,8 +2,9 @@
 //! as CSV and JSON and a plot as SVG.
 
 use flyonic::control::PidPreset;
-use flyonic::env::config::{EnvConfig, EnvKind, Phase};
+use flyonic::env::config::{EnvConfig, Phase};
 use flyonic::env::flight::Trajectory;
+use flyonic::env::kind::EnvKind;
 use flyonic::env::EnvChoice;
 use flyonic::env::{env_rng, flight, make_env, Controller, HoverController, RandomController};
 use flyonic::eval::protocol::{check_layout_fits, env_table_for_kind};

@@ -201,7 +201,7 @@ fn as_trajectory(cfg: &EnvConfig, points: &[Vec3], p: &Plan, seed: u64) -> flyon
 mod tests {
     #[test]
     fn kinds_and_files() {
-        use flyonic::env::config::EnvKind;
+        use flyonic::env::kind::EnvKind;
         assert_eq!(super::config("office").unwrap().env, EnvKind::Office);
         assert!(super::config("mars").unwrap_err().to_string().contains("COURSE"));
     }

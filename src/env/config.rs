@@ -30,6 +30,7 @@
 //! position = [0.0, 0.0, 0.0]   # or "first_waypoint"
 //! ```
 
+use crate::env::kind::EnvKind;
 use crate::env::perturb::config::{Delay, Motor, Noise, Randomize};
 use crate::env::reference_starts::ReferenceStarts;
 use crate::env::reward::WaypointBonus;
@@ -40,39 +41,6 @@ use crate::sim::path::{office_track, Increment, WaypointGenerator, OFFICE_TARGET
 use crate::{Mat3, Vec3};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
-
-/// Which environment (docs/environments.md).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
-pub enum EnvKind {
-    /// Crazyflie 2.0 racing through random 3D waypoints (`RL_PPO_quadcopter_3D`).
-    #[serde(rename = "quadrotor3d")]
-    #[value(name = "quadrotor3d")]
-    Quadrotor3d,
-    /// ETH tailsitter restricted to the world x–z plane (`RL_2D_elektra_PPO`).
-    #[serde(rename = "vtol2d")]
-    #[value(name = "vtol2d")]
-    Vtol2d,
-    /// The Crazyflie on the fixed nine-waypoint office track (`RL_PPO_quadcopter_3D_office`).
-    #[serde(rename = "office")]
-    #[value(name = "office")]
-    Office,
-}
-
-impl EnvKind {
-    /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            EnvKind::Quadrotor3d => "quadrotor3d",
-            EnvKind::Vtol2d => "vtol2d",
-            EnvKind::Office => "office",
-        }
-    }
-
-    /// Whether the Crazyflie flies it (Quadrotor3d dynamics and observation).
-    pub fn is_quadrotor(self) -> bool {
-        !matches!(self, EnvKind::Vtol2d)
-    }
-}
 
 /// Training phase of the reward (docs/environments.md, Reward; `slow_mode`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, clap::ValueEnum)]

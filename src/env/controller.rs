@@ -3,8 +3,8 @@
 use crate::env::config::EnvConfig;
 use crate::env::environment::BoxSpace;
 use crate::env::quadrotor3d::Quadrotor;
+use crate::env::vehicle::Vehicle;
 use crate::env::vtol2d::PlanarTailsitter;
-use crate::env::waypoint_env::Vehicle;
 use crate::error::Result;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

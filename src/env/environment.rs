@@ -1,8 +1,9 @@
 //! The single-environment interface, in Gymnasium's shape: `reset(rng) → obs`,
 //! `step(action) → {obs, reward, terminated, truncated, info}`, and queryable spaces.
 
-use crate::env::config::{EnvConfig, EnvKind};
+use crate::env::config::EnvConfig;
 use crate::env::course::Course;
+use crate::env::kind::EnvKind;
 use crate::env::perturb::config::Scales;
 use crate::env::termination::EndReason;
 use crate::error::Result;

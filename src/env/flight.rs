@@ -1,9 +1,9 @@
 //! Whole episodes: flying a controller and recording the trajectory (`flyonic fly`), and
 //! replaying a fixed action list (`env_rollout` cases).
 
-use crate::env::config::EnvKind;
 use crate::env::controller::Controller;
 use crate::env::environment::Environment;
+use crate::env::kind::EnvKind;
 use crate::env::termination::EndReason;
 use crate::error::{Error, Result};
 use crate::Vec3;

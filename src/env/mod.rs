@@ -13,6 +13,7 @@ pub mod controller;
 pub mod course;
 pub mod environment;
 pub mod flight;
+pub mod kind;
 pub mod observation;
 pub mod perturb;
 pub mod quadrotor3d;
@@ -21,19 +22,22 @@ pub mod reward;
 pub mod termination;
 pub mod throughput;
 pub mod vec;
+pub mod vehicle;
 pub mod vtol2d;
 pub mod waypoint_env;
 
 pub use choice::EnvChoice;
-pub use config::{EnvConfig, EnvKind, NextNextAfterLast, Phase, PhaseParams};
+pub use config::{EnvConfig, NextNextAfterLast, Phase, PhaseParams};
 pub use controller::{Controller, HoverController, RandomController};
 pub use environment::{BoxSpace, EnvSpec, Environment, Step, StepInfo};
+pub use kind::EnvKind;
 pub use quadrotor3d::{Quadrotor, Quadrotor3d};
 pub use termination::EndReason;
 pub use vec::waypoint::{env_rng, AutoReset, VecEnv, MIN_ENVS_PER_THREAD};
 pub use vec::{EpisodeSummary, VecEnvironment};
+pub use vehicle::Vehicle;
 pub use vtol2d::{PlanarTailsitter, Vtol2d};
-pub use waypoint_env::{StepOutcome, Vehicle, WaypointEnv};
+pub use waypoint_env::{StepOutcome, WaypointEnv};
 
 use crate::error::Result;
 

@@ -3,12 +3,14 @@
 //! Step: `pwm = 22000·a` (raw, unclipped), `crazyflie_model(pwm)`, `rigid_body_simple` with the
 //! Crazyflie body; 21 observations; episode ends below z = −1 m; fall penalty below z = 0.
 
-use crate::env::config::{EnvConfig, EnvKind, NextNextAfterLast};
+use crate::env::config::{EnvConfig, NextNextAfterLast};
 use crate::env::course::Course;
 use crate::env::environment::BoxSpace;
+use crate::env::kind::EnvKind;
 use crate::env::observation::{self, OBS_DIM_3D};
 use crate::env::perturb::config::{MotorInput, Scales};
-use crate::env::waypoint_env::{expect_kind, Actuators, ObsLayout, Vehicle, WaypointEnv};
+use crate::env::vehicle::{Actuators, ObsLayout, Vehicle};
+use crate::env::waypoint_env::{expect_kind, WaypointEnv};
 use crate::error::Result;
 use crate::sim::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
 use crate::sim::model::{crazyflie_model, crazyflie_wrench, rotor_thrust};

@@ -8,7 +8,7 @@ use crate::env::config::EnvConfig;
 use crate::env::quadrotor3d::{Quadrotor, Quadrotor3d};
 use crate::env::vec::waypoint::{env_rng, VecEnv};
 use crate::env::vec::{EpisodeSummary, VecEnvironment};
-use crate::env::waypoint_env::Vehicle;
+use crate::env::vehicle::Vehicle;
 use crate::error::Result;
 use crate::sim::throughput::Throughput;
 use std::hint::black_box;

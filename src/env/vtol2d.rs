@@ -4,12 +4,14 @@
 //! restriction (docs/environments.md, The 2D restriction), then `rigid_body_simple`; 11 observations;
 //! episode ends below z = −5 m; fall penalty below z = −2 m; body-rate penalty `|ω_z|`.
 
-use crate::env::config::{EnvConfig, EnvKind, NextNextAfterLast};
+use crate::env::config::{EnvConfig, NextNextAfterLast};
 use crate::env::course::Course;
 use crate::env::environment::BoxSpace;
+use crate::env::kind::EnvKind;
 use crate::env::observation::{self, OBS_DIM_2D};
 use crate::env::perturb::config::{MotorInput, Scales};
-use crate::env::waypoint_env::{expect_kind, Actuators, ObsLayout, Vehicle, WaypointEnv};
+use crate::env::vehicle::{Actuators, ObsLayout, Vehicle};
+use crate::env::waypoint_env::{expect_kind, WaypointEnv};
 use crate::error::Result;
 use crate::sim::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
 use crate::sim::model::{add_wind, clamp_actuators, vtol_wrench};

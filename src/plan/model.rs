@@ -5,7 +5,8 @@
 //! point mass `ẍ = u + g` with `‖u‖ ≤ a_max = T_max/m` can therefore follow every path the
 //! vehicle can, and its minimum time is a lower bound on the vehicle's.
 
-use crate::env::config::{EnvConfig, EnvKind, StartPosition};
+use crate::env::config::{EnvConfig, StartPosition};
+use crate::env::kind::EnvKind;
 use crate::env::quadrotor3d::PWM_PER_ACTION;
 use crate::env::{PlanarTailsitter, Quadrotor, Vehicle};
 use crate::error::{Error, Result};

@@ -10,8 +10,8 @@
 //! least a quarter of the horizontal one (four times the flown height range, at least 1 m), and
 //! the title states the vertical exaggeration when that stretches z.
 
-use crate::env::config::EnvKind;
 use crate::env::flight::{Trajectory, TrajectoryPoint};
+use crate::env::kind::EnvKind;
 use crate::plot::line::{LineChart, Series, COLORS};
 use crate::plot::{escape, nice_ticks, tick_labels};
 use crate::{Error, Result};

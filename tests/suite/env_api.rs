@@ -2,7 +2,8 @@
 //! `done` into terminated/truncated, `info`, and bad input. Expected values are derived by hand in
 //! the comments (docs/environments.md); none is a recorded output of this code.
 
-use flyonic::env::config::{EnvConfig, EnvKind, NextNextAfterLast, Phase, WaypointConfig};
+use flyonic::env::config::{EnvConfig, NextNextAfterLast, Phase, WaypointConfig};
+use flyonic::env::kind::EnvKind;
 use flyonic::env::{env_rng, make_env, EndReason, Environment, HoverController, Quadrotor3d, Vtol2d};
 use flyonic::Vec3;
 

@@ -4,6 +4,7 @@
 //!
 //! Run one subject with a filter: `cargo test --test suite env_api::`.
 
+mod architecture;
 mod bad_input_config;
 mod cases_bad_input;
 mod cases_julia_harness;

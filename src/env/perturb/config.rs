@@ -20,7 +20,7 @@
 //! steps = 1
 //! ```
 
-use crate::env::config::EnvKind;
+use crate::env::kind::EnvKind;
 use crate::error::{Error, Result};
 use rand::{Rng, RngCore};
 use serde::de::Error as _;

@@ -4,7 +4,7 @@
 
 use crate::env::config::EnvConfig;
 use crate::env::perturb::config::{MotorInput, Noise, Randomize, Scales};
-use crate::env::waypoint_env::{Actuators, Vehicle};
+use crate::env::vehicle::{Actuators, Vehicle};
 use crate::sim::integrate::{RigidBodyState, SimpleOptions};
 use crate::Vec3;
 use rand::{Rng, RngCore, SeedableRng};

@@ -3,7 +3,8 @@
 
 use crate::env::course::{Course, CourseState, Projection};
 use crate::env::perturb::state::ActuationState;
-use crate::env::waypoint_env::{Status, Vehicle, WaypointEnv};
+use crate::env::vehicle::Vehicle;
+use crate::env::waypoint_env::{Status, WaypointEnv};
 use crate::error::{Error, Result};
 use crate::io::json_f64::Num;
 use crate::sim::integrate::RigidBodyState;

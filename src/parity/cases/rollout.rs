@@ -10,8 +10,9 @@
 //! The quadrotor and 2D rollouts start at rest at the origin, the office one at its first point;
 //! N (and with it the time limit 3·N s) comes from the waypoint list.
 
-use crate::env::config::{EnvConfig, EnvKind, NextNextAfterLast, Phase};
+use crate::env::config::{EnvConfig, NextNextAfterLast, Phase};
 use crate::env::flight::replay_actions;
+use crate::env::kind::EnvKind;
 use crate::env::{make_env, RandomController};
 use crate::error::Result;
 use crate::parity::cases::eval::{Output, Outputs};
