@@ -1393,6 +1393,7 @@ mod tests {
             "checkpoints/step_x.safetensors.tmp",
         ];
         for f in ours.iter().chain(&theirs) {
+            std::fs::create_dir_all(d.join(f).parent().unwrap()).unwrap();
             std::fs::write(d.join(f), "partial").unwrap();
         }
         let mut script = Script::default();
