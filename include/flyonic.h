@@ -28,7 +28,7 @@ extern "C" {
 #define FLYONIC_ERR_NULL (-1)    /* a pointer argument was NULL */
 #define FLYONIC_ERR_INVALID (-2) /* invalid argument or config value (buffer length, range, non-finite) */
 #define FLYONIC_ERR_IO (-3)      /* a file could not be read */
-#define FLYONIC_ERR_PARSE (-4)   /* a config string or file could not be parsed */
+#define FLYONIC_ERR_PARSE (-4)   /* a config string or file, or a checkpoint, could not be parsed or used */
 #define FLYONIC_ERR_OTHER (-5)   /* any other error (stepping an env not reset, or whose episode ended) */
 #define FLYONIC_ERR_PANIC (-6)   /* a bug in flyonic (caught); free the handle */
 

@@ -3,7 +3,15 @@
 use std::path::PathBuf;
 
 /// Errors raised by parameter loading, models, paths, case replay, environments and training.
+///
+/// Each kind is one variant, so that a caller (a sweep, Python's exception classes, the C ABI's
+/// error codes) can tell them apart without reading the message: bad input ([`Error::Invalid`],
+/// [`Error::Parse`]), files ([`Error::Io`]), checkpoints ([`Error::Checkpoint`]), training that
+/// diverged ([`Error::Diverged`]), a run directory that cannot be used as asked
+/// ([`Error::RunDirectory`]), a call in the wrong state ([`Error::State`]), and the rest
+/// ([`Error::Other`]).
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// A value outside its allowed range, e.g. `mass = -1 (must be > 0)`.
     #[error("invalid {field} = {value}: {allowed}")]
@@ -31,6 +39,26 @@ pub enum Error {
         /// What the parser said.
         message: String,
     },
+    /// A checkpoint that cannot be used: not a flyonic checkpoint, another layout version, a
+    /// checksum that does not match, damaged or inconsistent content.
+    #[error("{path}: {message}")]
+    Checkpoint {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// Training diverged: the loss or the gradient became non-finite.
+    #[error("{0}")]
+    Diverged(String),
+    /// The run directory cannot be used as asked: another run holds it, it already holds a run,
+    /// it has nothing to resume, or its checkpoint belongs to another config.
+    #[error("{0}")]
+    RunDirectory(String),
+    /// A call in the wrong state, e.g. stepping an environment before its first reset or after
+    /// its episode ended.
+    #[error("{0}")]
+    State(String),
     /// Anything else, with a message written for the user.
     #[error("{0}")]
     Other(String),

@@ -26,10 +26,11 @@ pub const FLYONIC_ERR_NULL: c_int = -1;
 pub const FLYONIC_ERR_INVALID: c_int = -2;
 /// A file could not be read: `flyonic::Error::Io`.
 pub const FLYONIC_ERR_IO: c_int = -3;
-/// A config string or file could not be parsed: `flyonic::Error::Parse`.
+/// A config string or file, or a checkpoint, could not be parsed or used: `flyonic::Error::Parse`,
+/// `flyonic::Error::Checkpoint`.
 pub const FLYONIC_ERR_PARSE: c_int = -4;
 /// Any other error of the library (e.g. stepping an env before its first reset or after its
-/// episode ended): `flyonic::Error::Other`.
+/// episode ended, `flyonic::Error::State`).
 pub const FLYONIC_ERR_OTHER: c_int = -5;
 /// A bug: the library panicked (the panic was caught; the handle should be freed).
 pub const FLYONIC_ERR_PANIC: c_int = -6;
@@ -58,8 +59,8 @@ impl From<flyonic::Error> for Failure {
         let code = match e {
             flyonic::Error::Invalid { .. } => FLYONIC_ERR_INVALID,
             flyonic::Error::Io { .. } => FLYONIC_ERR_IO,
-            flyonic::Error::Parse { .. } => FLYONIC_ERR_PARSE,
-            flyonic::Error::Other(_) => FLYONIC_ERR_OTHER,
+            flyonic::Error::Parse { .. } | flyonic::Error::Checkpoint { .. } => FLYONIC_ERR_PARSE,
+            _ => FLYONIC_ERR_OTHER,
         };
         Failure {
             code,

@@ -9,7 +9,9 @@ pub fn to_py(e: flyonic::Error) -> PyErr {
     let msg = e.to_string();
     match e {
         flyonic::Error::Io { .. } => PyOSError::new_err(msg),
-        flyonic::Error::Invalid { .. } | flyonic::Error::Parse { .. } => PyValueError::new_err(msg),
+        flyonic::Error::Invalid { .. } | flyonic::Error::Parse { .. } | flyonic::Error::Checkpoint { .. } => {
+            PyValueError::new_err(msg)
+        }
         _ => PyRuntimeError::new_err(msg),
     }
 }

@@ -31,7 +31,7 @@ impl Checkpoint {
 
     /// [`Checkpoint::read`] of bytes already in memory (`path` names them in messages).
     pub fn from_bytes(path: &Path, bytes: Vec<u8>) -> Result<Self> {
-        let parse = |message: String| Error::Parse {
+        let parse = |message: String| Error::Checkpoint {
             path: path.to_path_buf(),
             message,
         };
@@ -100,7 +100,10 @@ impl Checkpoint {
     }
 
     pub(crate) fn err(&self, msg: String) -> Error {
-        Error::Other(format!("{}: {msg}", self.path.display()))
+        Error::Checkpoint {
+            path: self.path.clone(),
+            message: msg,
+        }
     }
 
     pub(crate) fn read_f32(&self, name: &str, shape: &[usize]) -> Result<Vec<f32>> {
@@ -232,10 +235,17 @@ impl Checkpoint {
                     Some(&net.params[r.clone()]),
                 )
                 .map_err(|e| {
-                    Error::Other(format!(
-                        "{e} (checkpoint network: hidden {:?}, {:?})",
+                    let net = format!(
+                        "(checkpoint network: hidden {:?}, {:?})",
                         self.config.policy.hidden, self.config.policy.log_std
-                    ))
+                    );
+                    match e {
+                        Error::Checkpoint { path, message } => Error::Checkpoint {
+                            path,
+                            message: format!("{message} {net}"),
+                        },
+                        other => Error::Other(format!("{other} {net}")),
+                    }
                 })?;
             net.params[r].copy_from_slice(&v);
         }

@@ -555,13 +555,13 @@ impl<V: Vehicle> WaypointEnv<V> {
     fn status_error(&self) -> Error {
         match self.status {
             Status::NotStarted => {
-                Error::Other("the environment has not been reset yet; call reset first".into())
+                Error::State("the environment has not been reset yet; call reset first".into())
             }
-            Status::Ended(r) => Error::Other(format!(
+            Status::Ended(r) => Error::State(format!(
                 "the episode has ended ({r}) after {} steps; call reset to start a new one",
                 self.steps
             )),
-            Status::Running => Error::Other("episode is running".into()),
+            Status::Running => Error::State("episode is running".into()),
         }
     }
 }

@@ -481,7 +481,7 @@ impl PpoUpdater {
                 }
                 let gn = clip_global_norm(g0, cfg.ppo.max_grad_norm);
                 if !gn.is_finite() {
-                    return Err(Error::Other(format!(
+                    return Err(Error::Diverged(format!(
                         "PPO update: the gradient became non-finite (norm {gn}, loss {}); training diverged. \
                          Try a smaller ppo.lr, policy.obs_norm = true or a bounded action (policy.squash)",
                         sums.loss

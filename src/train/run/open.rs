@@ -179,7 +179,7 @@ pub(super) fn open_run<'a>(
     let n = cfg.ppo.num_envs;
     let ck = if opts.resume {
         if !ckpt_path.exists() {
-            return Err(Error::Other(format!(
+            return Err(Error::RunDirectory(format!(
                 "{}: nothing to resume (no checkpoint.safetensors)",
                 out.display()
             )));
@@ -187,7 +187,7 @@ pub(super) fn open_run<'a>(
         Some(Checkpoint::read(&ckpt_path)?)
     } else {
         if ckpt_path.exists() {
-            return Err(Error::Other(format!(
+            return Err(Error::RunDirectory(format!(
                 "{} already holds a run (checkpoint.safetensors); pass --resume to continue it or choose another --out",
                 out.display()
             )));
@@ -218,7 +218,7 @@ pub(super) fn open_run<'a>(
         .as_ref()
         .filter(|c| c.phase >= cfg.phases().len())
     {
-        return Err(Error::Other(format!(
+        return Err(Error::RunDirectory(format!(
             "{}: the checkpoint is in phase {} of a curriculum of {} phase(s)",
             ckpt_path.display(),
             c.phase,
@@ -236,7 +236,7 @@ pub(super) fn open_run<'a>(
     if let Some(ck) = &ck {
         let diffs = ck.config.resume_differences(&phase_cfg);
         if !diffs.is_empty() {
-            return Err(Error::Other(format!(
+            return Err(Error::RunDirectory(format!(
                 "{}: the config differs from the checkpoint's in {}; resume with the original config \
                  (only train.total_steps, train.checkpoint_every, train.keep_checkpoints, eval.every and \
                  threads may change)",
@@ -245,7 +245,7 @@ pub(super) fn open_run<'a>(
             )));
         }
         if ck.meta.env_kind != choice.kind_name() {
-            return Err(Error::Other(format!(
+            return Err(Error::RunDirectory(format!(
                 "checkpoint is for env `{}`",
                 ck.meta.env_kind
             )));
@@ -258,7 +258,7 @@ pub(super) fn open_run<'a>(
         };
         if let Err(e) = restored {
             if !opts.accept_fresh_episodes {
-                return Err(Error::Other(format!(
+                return Err(Error::RunDirectory(format!(
                     "{}: {e}; the environments cannot be restored, so the resumed run would not be exact. \
                      Pass --accept-fresh-episodes to resume with fresh episodes (the {} steps of the \
                      rollout in progress are then discarded)",

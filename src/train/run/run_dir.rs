@@ -48,7 +48,7 @@ pub(super) fn lock_run_dir(out: &Path) -> Result<(std::fs::File, Option<String>)
                     } else {
                         format!("another `flyonic train` (PID {holder})")
                     };
-                    return Err(Error::Other(format!(
+                    return Err(Error::RunDirectory(format!(
                         "{} is in use by {who}; wait for it to end, stop it, or choose another --out",
                         out.display(),
                     )));
