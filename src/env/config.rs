@@ -43,7 +43,8 @@ use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
 
 /// Training phase of the reward (docs/environments.md, Reward; `slow_mode`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
     /// `slow_mode = true`: speed band [1, 3] m/s, d_max 0.5 m, k_ω 0.01.

@@ -3,19 +3,20 @@
 use serde::{Deserialize, Serialize};
 
 /// Which environment (docs/environments.md).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum EnvKind {
     /// Crazyflie 2.0 racing through random 3D waypoints (`RL_PPO_quadcopter_3D`).
     #[serde(rename = "quadrotor3d")]
-    #[value(name = "quadrotor3d")]
+    #[cfg_attr(feature = "cli", value(name = "quadrotor3d"))]
     Quadrotor3d,
     /// ETH tailsitter restricted to the world x–z plane (`RL_2D_elektra_PPO`).
     #[serde(rename = "vtol2d")]
-    #[value(name = "vtol2d")]
+    #[cfg_attr(feature = "cli", value(name = "vtol2d"))]
     Vtol2d,
     /// The Crazyflie on the fixed nine-waypoint office track (`RL_PPO_quadcopter_3D_office`).
     #[serde(rename = "office")]
-    #[value(name = "office")]
+    #[cfg_attr(feature = "cli", value(name = "office"))]
     Office,
 }
 

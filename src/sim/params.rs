@@ -331,7 +331,8 @@ pub struct ThrustCoefficients {
 }
 
 /// Which Crazyflie coefficient set (docs/models.md; docs/quirks.md, Q2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Coefficients {
     /// Upstream 90b8b56 "corrected quadcopter model": 1e-x factors, J0·1e-6, damping 1e-8 (latest files).
