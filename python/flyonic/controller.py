@@ -1,6 +1,6 @@
 """Flyonic's cascaded Crazyflie PID as a policy: ``flyonic.PidController("pid-tuned")``.
 
-The controller is the Rust port (``flyonic::controller``, docs/controller.md): position PID,
+The controller is the Rust port (``flyonic::control``, docs/controller.md): position PID,
 body-frame velocity PID, attitude PID on ZYX Euler angles, rate PID, legacy motor mixing, with one
 of the named gain sets. ``act(obs)`` gives the env action (PWM / 22000) for one quadrotor
 observation and keeps the controller state between calls (``reset()`` at each new episode);

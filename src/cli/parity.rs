@@ -213,7 +213,7 @@ fn evaluate_in_julia(
 ) -> flyonic::Result<CaseFile> {
     Err(Error::Other(
         "this flyonic was built without Julia support. Either rebuild with a Julia install \
-         (1.10-1.12): `cargo build --release --features julia` (see the docs of src/julia.rs for \
+         (1.10-1.12): `cargo build --release --features julia` (see the docs of src/parity/julia.rs for \
          JLRS_JULIA_DIR and LD_LIBRARY_PATH), or go through files: `flyonic parity --write-inputs \
          cases.json --cases N --seed S` (no Julia needed), fill in `expected` with the Julia \
          recorder julia/record.jl (see julia/), then `flyonic replay` the recorded file"

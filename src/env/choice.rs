@@ -57,13 +57,9 @@ impl EnvChoice {
         };
         match kind {
             "point_mass" => Ok(EnvChoice::PointMass(PointMassConfig::from_table(table)?)),
-            "quadrotor3d" | "vtol2d" | "office" => {
-                let text = toml::to_string(table)
-                    .map_err(|e| Error::Other(format!("cannot re-encode the [env] table: {e}")))?;
-                Ok(EnvChoice::Flight(Box::new(
-                    EnvConfig::from_toml_str(&text, "[env] table").map_err(prefix_env)?,
-                )))
-            }
+            "quadrotor3d" | "vtol2d" | "office" => Ok(EnvChoice::Flight(Box::new(
+                EnvConfig::from_table(table, "[env] table").map_err(prefix_env)?,
+            ))),
             other => Err(Error::invalid(
                 "env.env",
                 format!("\"{other}\""),

@@ -630,11 +630,20 @@ impl EnvConfig {
     /// Tables merge key by key, except that a `[waypoints]` table naming a `generator` replaces
     /// the default waypoint source. Unknown keys and invalid values are errors naming the field.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
+        let patch: toml::Table = toml::from_str(text).map_err(|e| Error::Parse {
+            path: origin.into(),
+            message: e.to_string(),
+        })?;
+        Self::from_table(&patch, origin)
+    }
+
+    /// [`EnvConfig::from_toml_str`] of a table already parsed (an `[env]` table of a training
+    /// config, a curriculum phase's overlay): merged as it is, with no round trip through text.
+    pub fn from_table(patch: &toml::Table, origin: &str) -> Result<Self> {
         let parse_err = |message: String| Error::Parse {
             path: origin.into(),
             message,
         };
-        let patch: toml::Table = toml::from_str(text).map_err(|e| parse_err(e.to_string()))?;
         let kind = match patch.get("env") {
             None => {
                 return Err(Error::invalid(
@@ -660,7 +669,7 @@ impl EnvConfig {
         }
         let base = Self::default_for(kind);
         let mut value = toml::Value::try_from(&base).map_err(|e| parse_err(e.to_string()))?;
-        merge(&mut value, toml::Value::Table(patch));
+        merge(&mut value, toml::Value::Table(patch.clone()));
         let cfg: EnvConfig = value
             .try_into()
             .map_err(|e: toml::de::Error| parse_err(e.to_string()))?;
