@@ -427,10 +427,13 @@ fn count(field: &str, v: u64, lo: u64, hi: u64) -> Result<()> {
 impl TrainConfig {
     /// Parse and validate TOML text; `origin` names the source in error messages.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        let cfg: TrainConfig = toml::from_str(text).map_err(|e| Error::Parse {
+        let parse = |e: toml::de::Error| Error::Parse {
             path: origin.to_path_buf(),
             message: e.to_string(),
-        })?;
+        };
+        let mut cfg: TrainConfig = toml::from_str(text).map_err(parse)?;
+        let written: toml::Table = toml::from_str(text).map_err(parse)?;
+        cfg.apply_kind_defaults(&written);
         cfg.validate().map_err(|e| match e {
             Error::Invalid {
                 field,
@@ -444,6 +447,38 @@ impl TrainConfig {
             other => other,
         })?;
         Ok(cfg)
+    }
+
+    /// Give every key that `written` (the file as written) leaves out the default of the env kind
+    /// it names in `[env]`, where the original's training setup differs by kind: the 2D notebook
+    /// (`vtol2d`) trains 128-unit networks with `ppo.lr = 1e-3` for 1.5 M vector steps, saving and
+    /// evaluating every 10 000 (docs/training.md, The faithful setup). The 3D kinds keep the
+    /// struct defaults.
+    fn apply_kind_defaults(&mut self, written: &toml::Table) {
+        if self.env.get("env").and_then(|v| v.as_str()) != Some("vtol2d") {
+            return;
+        }
+        let set = |table: &str, key: &str| {
+            written
+                .get(table)
+                .and_then(|t| t.as_table())
+                .is_some_and(|t| t.contains_key(key))
+        };
+        if !set("policy", "hidden") {
+            self.policy.hidden = vec![128, 128];
+        }
+        if !set("ppo", "lr") {
+            self.ppo.lr = 1e-3;
+        }
+        if !set("train", "total_steps") {
+            self.train.total_steps = 1_500_000;
+        }
+        if !set("train", "checkpoint_every") {
+            self.train.checkpoint_every = 10_000;
+        }
+        if !set("eval", "every") {
+            self.eval.every = 10_000;
+        }
     }
 
     /// Read, parse and validate a TOML file.
@@ -776,6 +811,37 @@ mod tests {
 
     fn parse(s: &str) -> Result<TrainConfig> {
         TrainConfig::from_toml_str(s, Path::new("test.toml"))
+    }
+
+    /// A config that names only its env kind trains with that kind's original setup; a key it
+    /// sets stays as set, and a checkpoint's embedded config (every key written) reads back as is.
+    #[test]
+    fn an_env_kind_alone_gets_the_originals_training_setup_for_that_kind() {
+        let two_d = parse("[env]\nenv = \"vtol2d\"\n").unwrap();
+        assert_eq!(two_d.policy.hidden, [128, 128]);
+        assert_eq!(two_d.ppo.lr, 1e-3);
+        assert_eq!(
+            (
+                two_d.train.total_steps,
+                two_d.train.checkpoint_every,
+                two_d.eval.every
+            ),
+            (1_500_000, 10_000, 10_000)
+        );
+        let three_d = parse("[env]\nenv = \"quadrotor3d\"\n").unwrap();
+        assert_eq!(
+            (three_d.policy.hidden.as_slice(), three_d.ppo.lr),
+            (&[256, 256][..], 1e-4)
+        );
+        assert_eq!(three_d.train.total_steps, 40_000_000);
+        let set = parse("[env]\nenv = \"vtol2d\"\n[policy]\nhidden = [64]\n[ppo]\nlr = 5e-4\n").unwrap();
+        assert_eq!((set.policy.hidden.as_slice(), set.ppo.lr), (&[64][..], 5e-4));
+        assert_eq!(set.train.total_steps, 1_500_000);
+        let mut embedded = two_d.clone();
+        embedded.policy.hidden = vec![256, 256];
+        embedded.ppo.lr = 1e-4;
+        let again = parse(&embedded.to_toml_string().unwrap()).unwrap();
+        assert_eq!((again.policy.hidden, again.ppo.lr), (vec![256, 256], 1e-4));
     }
 
     #[test]
