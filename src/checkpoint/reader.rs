@@ -21,6 +21,47 @@ pub struct Checkpoint {
     bytes: Vec<u8>,
 }
 
+/// The largest transition count a checkpoint may hold: 2⁵³, below which every count is an exact
+/// f64 (the CSV files and the JSON metadata carry them as numbers).
+pub const MAX_TRANSITIONS: u64 = 1 << 53;
+
+/// The counters of `meta` against each other and the config: at most [`MAX_TRANSITIONS`]
+/// transitions, no more updates than vector steps, no more filled rollout slots than the buffer
+/// has, observation-statistics counts finite and ≥ 0. The message says which is out of range.
+fn check_counts(meta: &CheckpointMeta, config: &TrainConfig) -> std::result::Result<(), String> {
+    let n = config.ppo.num_envs as u64;
+    if meta.step.checked_mul(n).is_none_or(|t| t > MAX_TRANSITIONS) {
+        return Err(format!(
+            "step {} × {n} envs exceeds 2^53 transitions; the checkpoint is corrupt",
+            meta.step
+        ));
+    }
+    if meta.updates > meta.step {
+        return Err(format!(
+            "{} updates in {} vector steps (each update needs a rollout); the checkpoint is corrupt",
+            meta.updates, meta.step
+        ));
+    }
+    let slots = config.ppo.rollout_steps + 1;
+    if meta.rollout_len > slots {
+        return Err(format!(
+            "rollout length {} exceeds the buffer ({slots} slots); the checkpoint is corrupt",
+            meta.rollout_len
+        ));
+    }
+    for (name, count) in [
+        ("obs_norm_count", meta.obs_norm_count),
+        ("critic_norm_count", meta.critic_norm_count),
+    ] {
+        if let Some(c) = count.filter(|c| !(c.is_finite() && *c >= 0.0)) {
+            return Err(format!(
+                "{name} = {c} must be finite and ≥ 0; the checkpoint is corrupt"
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl Checkpoint {
     /// Read and check a checkpoint file: a valid safetensors file with flyonic metadata of this
     /// version and a valid embedded config.
@@ -82,6 +123,7 @@ impl Checkpoint {
         }
         let config = TrainConfig::from_toml_str(&meta.config_toml, path)
             .map_err(|e| parse(format!("the embedded training config is invalid: {e}")))?;
+        check_counts(&meta, &config).map_err(parse)?;
         Ok(Checkpoint {
             path: path.to_path_buf(),
             meta,
@@ -361,8 +403,8 @@ impl Checkpoint {
             (
                 "adam.beta_pow",
                 format!("{:?}", a.beta_pow),
-                a.beta_pow.iter().all(|&b| unit(b, false)),
-                "each in [0, 1]",
+                a.beta_pow.iter().all(|&b| unit(b, true)),
+                "each in [0, 1): β to the power of the steps taken + 1",
             ),
         ];
         if let Some((field, value, _, allowed)) = scalars.into_iter().find(|s| !s.2) {

@@ -231,7 +231,7 @@ mod tests {
     use super::*;
     use crate::checkpoint::reader::*;
     use crate::config::TrainConfig;
-    use crate::policy::ActorCritic;
+    use crate::policy::{ActorCritic, RunningMeanStd};
     use safetensors::SafeTensors;
     use std::path::PathBuf;
 
@@ -573,7 +573,7 @@ mod tests {
         let base = Learner::new(&cfg, 2, 1).unwrap();
         let p = tmp("state");
         type Spoil = fn(&mut Learner, &mut Vec<f64>);
-        let cases: [(Spoil, &str); 8] = [
+        let cases: [(Spoil, &str); 9] = [
             (
                 |l, _| l.adam.m[3] = f32::NAN,
                 "`optimizer.exp_avg.actor.trunk.0.weight` holds a non-finite value (NaN) at index 3",
@@ -589,6 +589,12 @@ mod tests {
             (
                 |l, _| l.adam.beta_pow = [1.5, 0.5],
                 "`adam.beta_pow` = [1.5, 0.5] is out of range",
+            ),
+            // β-powers of 1 make the bias correction 1/(1 − βp) infinite: the first update of the
+            // resumed run would be non-finite.
+            (
+                |l, _| l.adam.beta_pow = [1.0, 1.0],
+                "`adam.beta_pow` = [1.0, 1.0] is out of range",
             ),
             (|l, _| l.adam.eps = 0.0, "`adam.eps` = 0 is out of range"),
             (
@@ -627,6 +633,49 @@ mod tests {
         save(&p, &base, "point_mass", &[0.0; 16], None, serde_json::Value::Null).unwrap();
         let mut fresh = Learner::new(&cfg, 2, 1).unwrap();
         Checkpoint::read(&p).unwrap().restore(&mut fresh).unwrap();
+    }
+
+    /// Counters edited into a checkpoint (its checksum recomputed, as `save` does) are refused when
+    /// it is read, naming the counter: a step whose transitions overflow the exact integers of the
+    /// CSV files, more updates than steps, a negative count.
+    #[test]
+    fn forged_counters_are_refused_on_read() {
+        let cfg = toy();
+        let p = tmp("forged");
+        type Forge = fn(&mut Learner);
+        let cases: [(Forge, &str); 3] = [
+            (
+                |l| l.step = 1 << 63,
+                "step 9223372036854775808 × 8 envs exceeds 2^53 transitions",
+            ),
+            (
+                |l| {
+                    l.step = 10;
+                    l.updates = 11;
+                },
+                "11 updates in 10 vector steps",
+            ),
+            (
+                |l| {
+                    l.obs_norm = Some(RunningMeanStd::new(2));
+                    l.obs_norm.as_mut().unwrap().count = -1.0;
+                },
+                "obs_norm_count = -1 must be finite and ≥ 0",
+            ),
+        ];
+        for (forge, expect) in cases {
+            let mut l = Learner::new(&cfg, 2, 1).unwrap();
+            forge(&mut l);
+            save(&p, &l, "point_mass", &[0.0; 16], None, serde_json::Value::Null).unwrap();
+            let e = Checkpoint::read(&p)
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(
+                e.contains(expect) && e.contains(&p.display().to_string()),
+                "{e}\nexpected: {expect}"
+            );
+        }
     }
 
     /// A checkpoint whose embedded config declares a huge network is refused before the network

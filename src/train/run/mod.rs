@@ -34,7 +34,10 @@
 //! * A checkpoint that is also a snapshot goes to `checkpoints/step_<N>.safetensors` first, then to
 //!   `checkpoint.safetensors`: killed in between, the run resumes from the previous checkpoint and
 //!   writes the same snapshot again. A resume whose checkpoint step should have a snapshot writes
-//!   it if it is missing.
+//!   it if it is missing. Without a usable `checkpoint.safetensors` (missing, damaged) a resume
+//!   continues from the newest snapshot that reads cleanly, and says so.
+//! * The first evaluation writes a checkpoint if none exists yet, so a run killed before
+//!   `train.checkpoint_every` can be resumed.
 //! * On resume a partial last CSV row (a write cut off after the checkpoint) is dropped.
 //! * An environment state that cannot be restored is an error unless
 //!   [`TrainOptions::accept_fresh_episodes`] is set (the resumed run then is not exact).
@@ -208,7 +211,10 @@ pub fn train(
             stopped = true;
             break;
         }
-        if step % cfg.train.checkpoint_every == 0 {
+        // A checkpoint every `checkpoint_every` steps, and one at the first evaluation of a run
+        // that has none yet, so that a run killed early can be resumed from there.
+        let first_eval = run.state.last_eval_step == Some(step) && last_saved.is_none();
+        if step % cfg.train.checkpoint_every == 0 || (first_eval && !run.checkpoint_path().exists()) {
             run.save()?;
             last_saved = Some(step);
         }

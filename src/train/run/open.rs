@@ -178,13 +178,11 @@ pub(super) fn open_run<'a>(
     let ckpt_path = out.join("checkpoint.safetensors");
     let n = cfg.ppo.num_envs;
     let ck = if opts.resume {
-        if !ckpt_path.exists() {
-            return Err(Error::RunDirectory(format!(
-                "{}: nothing to resume (no checkpoint.safetensors)",
-                out.display()
-            )));
+        let (ck, fallback) = resumable_checkpoint(&out)?;
+        if let Some(msg) = fallback {
+            observer.on_message(&msg);
         }
-        Some(Checkpoint::read(&ckpt_path)?)
+        Some(ck)
     } else {
         if ckpt_path.exists() {
             return Err(Error::RunDirectory(format!(
@@ -199,16 +197,7 @@ pub(super) fn open_run<'a>(
             curriculum: CurriculumState::first(cfg),
             ..RunState::default()
         },
-        Some(ck) => match serde_json::from_value::<RunState>(ck.meta.run.clone()) {
-            Ok(s) => s,
-            Err(e) => {
-                observer.on_message(&format!(
-                    "the checkpoint's run bookkeeping does not parse ({e}); the episode statistics of the \
-                     next train.csv row start from zero"
-                ));
-                RunState::default()
-            }
-        },
+        Some(ck) => RunState::from_checkpoint(ck)?,
     };
     if cfg.curriculum.is_some() && state.curriculum.is_none() {
         state.curriculum = CurriculumState::first(cfg);

@@ -9,6 +9,62 @@ pub(super) fn snapshot_path(out: &Path, cfg: &TrainConfig, step: u64) -> Option<
         .then(|| out.join("checkpoints").join(format!("step_{step}.safetensors")))
 }
 
+/// The snapshots in `out/checkpoints/` (`step_<N>.safetensors`), newest first.
+fn snapshots_newest_first(out: &Path) -> Vec<(u64, PathBuf)> {
+    let dir = out.join("checkpoints");
+    let mut found: Vec<(u64, PathBuf)> = std::fs::read_dir(&dir)
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name();
+            let step = name
+                .to_str()?
+                .strip_prefix("step_")?
+                .strip_suffix(".safetensors")?;
+            let step = step
+                .bytes()
+                .all(|b| b.is_ascii_digit())
+                .then(|| step.parse().ok())??;
+            Some((step, e.path()))
+        })
+        .collect();
+    found.sort_by(|a, b| b.0.cmp(&a.0));
+    found
+}
+
+/// The checkpoint a resume continues: `checkpoint.safetensors`, or, when that is missing or
+/// cannot be used (killed while it was first written, a full disk, damage), the newest snapshot
+/// in `checkpoints/` that can, with a message that says so.
+pub(super) fn resumable_checkpoint(out: &Path) -> Result<(Checkpoint, Option<String>)> {
+    let latest = out.join("checkpoint.safetensors");
+    let why = match Checkpoint::read(&latest) {
+        Ok(ck) => return Ok((ck, None)),
+        Err(Error::Io { source, .. }) if source.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => Some(e),
+    };
+    for (step, snap) in snapshots_newest_first(out) {
+        if let Ok(ck) = Checkpoint::read(&snap) {
+            let what = match &why {
+                None => "is missing".to_string(),
+                Some(e) => format!("cannot be used ({e})"),
+            };
+            let msg = format!(
+                "{} {what}; resuming from the newest complete snapshot, {} (step {step})",
+                latest.display(),
+                snap.display()
+            );
+            return Ok((ck, Some(msg)));
+        }
+    }
+    Err(why.unwrap_or_else(|| {
+        Error::RunDirectory(format!(
+            "{}: nothing to resume (no checkpoint.safetensors and no complete snapshot in checkpoints/)",
+            out.display()
+        ))
+    }))
+}
+
 /// Take the run directory's lock (module docs) and write our PID into it; the lock lasts as
 /// long as the returned file is open. On a file system without locks the run goes on unlocked,
 /// with the returned warning. A lock held under this very process's PID is tried again for up to

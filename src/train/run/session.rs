@@ -20,6 +20,42 @@ pub(super) struct RunState {
     pub(super) curriculum: Option<CurriculumState>,
 }
 
+impl RunState {
+    /// The bookkeeping saved in `ck`, checked against the checkpoint it belongs to: a file whose
+    /// bookkeeping does not parse or does not fit its step is refused, not replaced.
+    pub(super) fn from_checkpoint(ck: &Checkpoint) -> Result<Self> {
+        let bad = |what: String| Error::Checkpoint {
+            path: ck.path.clone(),
+            message: format!("the run bookkeeping {what}; the checkpoint is corrupt"),
+        };
+        let s: RunState =
+            serde_json::from_value(ck.meta.run.clone()).map_err(|e| bad(format!("does not parse ({e})")))?;
+        let step = ck.meta.step;
+        if let Some(e) = s.last_eval_step.filter(|&e| e > step) {
+            return Err(bad(format!(
+                "has its last evaluation at step {e}, after the checkpoint's step {step}"
+            )));
+        }
+        let ep = &s.episodes;
+        if ep.successes > ep.count
+            || !ep.return_sum.is_finite()
+            || !(ep.length_sum.is_finite() && ep.length_sum >= 0.0)
+        {
+            return Err(bad(format!("holds impossible episode statistics ({ep:?})")));
+        }
+        if let Some(c) = &s.curriculum {
+            let ordered = c.starts.first() == Some(&0) && c.starts.windows(2).all(|w| w[0] <= w[1]);
+            if !ordered || c.starts.last().is_some_and(|&l| l > step) || c.starts.len() != c.phase + 1 {
+                return Err(bad(format!(
+                    "holds phase starts {:?} that do not fit phase {} at step {step}",
+                    c.starts, c.phase
+                )));
+            }
+        }
+        Ok(s)
+    }
+}
+
 pub(super) fn metrics_to_array(m: &EvalMetrics) -> [f64; 7] {
     [
         m.episodes as f64,

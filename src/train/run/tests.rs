@@ -484,3 +484,119 @@ fn a_stop_during_an_evaluation_abandons_it_and_resume_redoes_it_exactly() {
     assert_eq!(wa.policy().unwrap().net.params, wb.policy().unwrap().net.params);
     assert_eq!(wb.meta.run["eval_pending"], false);
 }
+
+/// Killed while the latest checkpoint was first written (so it is missing), or with it damaged:
+/// `resume` continues from the newest complete snapshot, says so, and writes what an
+/// uninterrupted run writes.
+#[test]
+fn a_resume_without_a_usable_latest_checkpoint_continues_from_the_newest_snapshot() {
+    let mut cfg = toy(640);
+    cfg.train.checkpoint_every = 160;
+    let a = dir("snapfallback-a");
+    train(&cfg, &fresh_opts(&a), &mut Silent).unwrap();
+    for (name, spoil) in [
+        (
+            "missing",
+            (|p: &Path| std::fs::remove_file(p).unwrap()) as fn(&Path),
+        ),
+        ("truncated", |p: &Path| {
+            let bytes = std::fs::read(p).unwrap();
+            std::fs::write(p, &bytes[..bytes.len() / 2]).unwrap();
+        }),
+    ] {
+        let b = dir(&format!("snapfallback-{name}"));
+        let mut first = cfg.clone();
+        first.train.total_steps = 480;
+        train(&first, &fresh_opts(&b), &mut Silent).unwrap();
+        spoil(&b.join("checkpoint.safetensors"));
+        let mut script = Script::default();
+        train(&cfg, &resume_opts(&b), &mut script).unwrap();
+        assert!(
+            script
+                .messages
+                .iter()
+                .any(|m| m.contains("resuming from the newest complete snapshot") && m.contains("step_480")),
+            "{name}: {:?}",
+            script.messages
+        );
+        assert_eq!(read(&a, "train.csv"), read(&b, "train.csv"), "{name}");
+        // The shorter first run also evaluated at its end (480); the final evaluations agree.
+        assert_eq!(
+            read(&a, "eval.csv").lines().last(),
+            read(&b, "eval.csv").lines().last(),
+            "{name}"
+        );
+    }
+    // With neither a checkpoint nor a snapshot there is nothing to resume.
+    let c = dir("snapfallback-none");
+    std::fs::create_dir_all(&c).unwrap();
+    let e = train(&cfg, &resume_opts(&c), &mut Silent).unwrap_err();
+    assert!(
+        matches!(e, Error::RunDirectory(_)) && e.to_string().contains("nothing to resume"),
+        "{e}"
+    );
+}
+
+/// Records the steps at which checkpoints are written.
+#[derive(Default)]
+struct Checkpoints(Vec<u64>);
+
+impl TrainObserver for Checkpoints {
+    fn on_checkpoint(&mut self, step: u64, _: &Path) {
+        self.0.push(step);
+    }
+}
+
+/// A run whose first checkpoint would come late writes one at its first evaluation, so that a
+/// run killed in its first minutes can be resumed; later evaluations do not add any.
+#[test]
+fn the_first_evaluation_writes_a_checkpoint_when_there_is_none_yet() {
+    let mut cfg = toy(400);
+    cfg.train.checkpoint_every = 1_000;
+    cfg.eval.every = 100;
+    let d = dir("first-eval-checkpoint");
+    let mut seen = Checkpoints::default();
+    train(&cfg, &fresh_opts(&d), &mut seen).unwrap();
+    assert_eq!(seen.0, [100, 400]);
+}
+
+/// Bookkeeping edited into a checkpoint is refused on resume, naming the checkpoint, instead of
+/// being replaced by zeros.
+#[test]
+fn forged_run_bookkeeping_is_refused_on_resume() {
+    let cfg = toy(320);
+    let d = dir("forged-bookkeeping");
+    train(&cfg, &fresh_opts(&d), &mut Silent).unwrap();
+    let path = d.join("checkpoint.safetensors");
+    let ck = Checkpoint::read(&path).unwrap();
+    let mut learner = Learner::new(&cfg, 2, 1).unwrap();
+    let obs = ck.restore(&mut learner).unwrap();
+    for (run, expect) in [
+        (serde_json::json!({"episodes": "many"}), "does not parse"),
+        (
+            serde_json::json!({"episodes": {"count": 1, "return_sum": 0.0, "length_sum": 1.0, "successes": 2},
+                               "last_eval_step": null, "last_eval": null}),
+            "impossible episode statistics",
+        ),
+        (
+            serde_json::json!({"episodes": {"count": 0, "return_sum": 0.0, "length_sum": 0.0, "successes": 0},
+                               "last_eval_step": 100_000, "last_eval": null}),
+            "after the checkpoint's step 320",
+        ),
+    ] {
+        learner_checkpoint::save(
+            &path,
+            &learner,
+            "point_mass",
+            &obs,
+            ck.meta.env_state.clone(),
+            run,
+        )
+        .unwrap();
+        let e = train(&toy(400), &resume_opts(&d), &mut Silent).unwrap_err();
+        assert!(
+            matches!(e, Error::Checkpoint { .. }) && e.to_string().contains(expect),
+            "{e}\nexpected: {expect}"
+        );
+    }
+}
