@@ -37,6 +37,7 @@
 
 pub mod curriculum;
 pub mod imitation;
+pub mod plan;
 
 use crate::config::curriculum::Curriculum;
 use crate::config::imitation::ImitationConfig;

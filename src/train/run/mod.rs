@@ -53,6 +53,7 @@ mod tests;
 
 use crate::checkpoint::Checkpoint;
 use crate::config::curriculum::Advance;
+use crate::config::plan::RunPlan;
 use crate::config::{InitLoad, TrainConfig};
 use crate::env::choice::EnvChoice;
 use crate::env::{EpisodeSummary, VecEnvironment};
@@ -159,7 +160,8 @@ pub fn train(
 ) -> Result<TrainSummary> {
     cfg.validate()?;
     let t_start = Instant::now();
-    let dims = check_phase_envs(cfg)?;
+    let plan = RunPlan::resolve(cfg)?;
+    let dims = check_phase_envs(cfg, &plan)?;
     let out = opts.out_dir.clone();
     std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
     let (_lock, unlocked) = lock_run_dir(&out)?;
@@ -173,7 +175,7 @@ pub fn train(
         ));
     }
     let n = cfg.ppo.num_envs;
-    let mut run = open_run(cfg, opts, dims, observer)?;
+    let mut run = open_run(cfg, plan, opts, dims, observer)?;
     let start_step = run.learner.step;
     run.observer.on_start(start_step, cfg.train.total_steps, n);
     let stop = opts.stop.clone();

@@ -6,13 +6,13 @@ use super::*;
 /// Build one env of every phase (training and evaluation) and check that they all have the
 /// observation and action sizes of the first, and that a phase without `restart` can take over
 /// the episodes of the phase before it. Returns the sizes.
-pub(super) fn check_phase_envs(cfg: &TrainConfig) -> Result<(usize, usize)> {
+pub(super) fn check_phase_envs(cfg: &TrainConfig, plan: &RunPlan) -> Result<(usize, usize)> {
     let first_choice = EnvChoice::parse(&cfg.env)?;
     let first = first_choice.make_vec_env(1, cfg.seed, 1)?;
     let dims = (first.obs_dim(), first.action_dim());
     let mut prev = first;
-    for k in 0..cfg.phases().len().max(1) {
-        let pc = cfg.phase_config(k);
+    for (k, phase) in plan.phases.iter().enumerate() {
+        let pc = &phase.config;
         // The config key an error names: the phase's env (or evaluation env) and `key` in it.
         let field = |what: &str, key: &str| {
             if cfg.curriculum.is_some() {
@@ -21,8 +21,8 @@ pub(super) fn check_phase_envs(cfg: &TrainConfig) -> Result<(usize, usize)> {
                 format!("eval.env{key}")
             }
         };
-        let (env_choice, eval_choice) = (EnvChoice::parse(&pc.env)?, pc.eval_env()?);
-        for (what, c) in [("env", &env_choice), ("eval env", &eval_choice)] {
+        let (env_choice, eval_choice) = (&phase.env, &phase.eval_env);
+        for (what, c) in [("env", env_choice), ("eval env", eval_choice)] {
             if c.velocity_frame() != first_choice.velocity_frame() {
                 return Err(Error::invalid(
                     field(what, ".velocity_frame"),
@@ -75,6 +75,7 @@ pub(super) fn check_phase_envs(cfg: &TrainConfig) -> Result<(usize, usize)> {
 
 pub(super) fn init_from(
     cfg: &TrainConfig,
+    first_env: &EnvChoice,
     learner: &mut Learner,
     kind: &str,
     observer: &mut dyn TrainObserver,
@@ -136,10 +137,7 @@ pub(super) fn init_from(
             ck.config.policy.hidden, cfg.policy.hidden
         ));
     }
-    let (trained, first) = (
-        ck.config.trained_env()?,
-        EnvChoice::parse(&cfg.phase_config(0).env)?,
-    );
+    let (trained, first) = (ck.config.trained_env()?, first_env);
     crate::env::observation::check_velocity_frame(
         trained.velocity_frame(),
         first.velocity_frame(),
@@ -170,6 +168,7 @@ pub(super) fn init_from(
 /// Open the run in `out`: a new one (after `init_from`), or the one its checkpoint continues.
 pub(super) fn open_run<'a>(
     cfg: &TrainConfig,
+    plan: RunPlan,
     opts: &TrainOptions,
     (od, na): (usize, usize),
     observer: &'a mut dyn TrainObserver,
@@ -214,8 +213,8 @@ pub(super) fn open_run<'a>(
             cfg.phases().len()
         )));
     }
-    let phase_cfg = cfg.phase_config(state.curriculum.as_ref().map_or(0, |c| c.phase));
-    let choice = EnvChoice::parse(&phase_cfg.env)?;
+    let phase = plan.phase(state.curriculum.as_ref().map_or(0, |c| c.phase));
+    let (phase_cfg, choice, eval_choice) = (phase.config.clone(), phase.env.clone(), phase.eval_env.clone());
     let mut env = choice.make_vec_env(n, phase_cfg.seed, cfg.threads)?;
     let mut learner = Learner::new(&phase_cfg, od, na)?;
     let mut obs = vec![0.0; n * od];
@@ -282,7 +281,13 @@ pub(super) fn open_run<'a>(
         }
         observer.on_message(&format!("resumed {} at step {}", out.display(), learner.step));
     } else {
-        init_from(cfg, &mut learner, choice.kind_name(), observer)?;
+        init_from(
+            cfg,
+            &plan.phase(0).env,
+            &mut learner,
+            choice.kind_name(),
+            observer,
+        )?;
         env.reset_all(&mut obs);
         train_csv = CsvLog::create(&out.join("train.csv"), &train_header)?;
         eval_csv = CsvLog::create(&out.join("eval.csv"), &eval_header)?;
@@ -291,8 +296,9 @@ pub(super) fn open_run<'a>(
     let tensorboard = EventWriter::create(&out)?;
     Ok(Run {
         cfg: cfg.clone(),
-        eval_choice: phase_cfg.eval_env()?,
+        eval_choice,
         choice,
+        plan,
         out,
         learner,
         env,

@@ -87,6 +87,8 @@ pub(super) struct Run<'a> {
     pub(super) choice: EnvChoice,
     /// The current phase's evaluation environment.
     pub(super) eval_choice: EnvChoice,
+    /// The run's phases, resolved once.
+    pub(super) plan: RunPlan,
     pub(super) out: PathBuf,
     pub(super) learner: Learner,
     pub(super) env: Box<dyn VecEnvironment + Send>,
@@ -293,8 +295,8 @@ impl Run<'_> {
             return Ok(());
         }
         let phase = &self.cfg.phases()[k];
-        let pc = self.cfg.phase_config(k);
-        let choice = EnvChoice::parse(&pc.env)?;
+        let next = self.plan.phase(k);
+        let (pc, choice) = (next.config.clone(), next.env.clone());
         let n = self.cfg.ppo.num_envs;
         let mut env = choice.make_vec_env(n, pc.seed, self.cfg.threads)?;
         if phase.restart {
@@ -305,7 +307,7 @@ impl Run<'_> {
         } else {
             carry_episodes(self.env.as_ref(), env.as_mut(), k)?;
         }
-        self.eval_choice = pc.eval_env()?;
+        self.eval_choice = next.eval_env.clone();
         self.learner.cfg = pc;
         self.choice = choice;
         self.env = env;

@@ -212,7 +212,14 @@ fn init_from_copies_weights_and_adam_and_restarts_the_step_count() {
     let mut fast = cfg.clone();
     fast.train.init_from = Some(d.join("checkpoint.safetensors"));
     let mut l = Learner::new(&fast, 2, 1).unwrap();
-    init_from(&fast, &mut l, "point_mass", &mut Silent).unwrap();
+    init_from(
+        &fast,
+        &EnvChoice::parse(&fast.env).unwrap(),
+        &mut l,
+        "point_mass",
+        &mut Silent,
+    )
+    .unwrap();
     let mut expect = Learner::new(&cfg, 2, 1).unwrap();
     ck.restore(&mut expect).unwrap();
     assert_eq!(l.net.params, expect.net.params);
@@ -223,7 +230,14 @@ fn init_from_copies_weights_and_adam_and_restarts_the_step_count() {
     assert_eq!((l.step, l.updates, l.buffer.len), (0, 0, 0));
     fast.train.init_load = InitLoad::Weights;
     let mut w = Learner::new(&fast, 2, 1).unwrap();
-    init_from(&fast, &mut w, "point_mass", &mut Silent).unwrap();
+    init_from(
+        &fast,
+        &EnvChoice::parse(&fast.env).unwrap(),
+        &mut w,
+        "point_mass",
+        &mut Silent,
+    )
+    .unwrap();
     assert_eq!((w.adam.steps, w.net.params == expect.net.params), (0, true));
     // Same tensor shapes but another activation: refused before any weight is copied.
     let mut relu = fast.clone();
@@ -233,9 +247,15 @@ fn init_from_copies_weights_and_adam_and_restarts_the_step_count() {
     };
     let mut r = Learner::new(&relu, 2, 1).unwrap();
     let before = r.net.params.clone();
-    let e = init_from(&relu, &mut r, "point_mass", &mut Silent)
-        .unwrap_err()
-        .to_string();
+    let e = init_from(
+        &relu,
+        &EnvChoice::parse(&relu.env).unwrap(),
+        &mut r,
+        "point_mass",
+        &mut Silent,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("policy.activation"), "{e}");
     assert_eq!(r.net.params, before);
 }
