@@ -5,17 +5,66 @@
 //! `⌈(K − i)/N⌉` episodes of env `i`, so every one of the K courses is flown exactly once.
 
 use crate::env::perturb::config::Scales;
+use crate::env::vec::autoreset::{step_all, Member, Out, Stepped};
+use crate::env::vec::waypoint::AutoReset;
 use crate::env::{EndReason, Environment, EpisodeSummary, StepInfo, VecEnvironment};
 use crate::{Error, Result, Vec3};
 
 /// See the module docs.
 pub struct CourseVecEnv {
-    envs: Vec<Box<dyn Environment + Send>>,
+    envs: Vec<Racer>,
     courses: Vec<Vec<Vec3>>,
-    next: Vec<usize>,
     obs_dim: usize,
     action_dim: usize,
     finished: Vec<EpisodeSummary>,
+}
+
+/// One env and the index of the next course it flies.
+struct Racer {
+    env: Box<dyn Environment + Send>,
+    next: usize,
+}
+
+/// What the envs of one [`CourseVecEnv`] share: the courses and their number.
+struct Courses<'a> {
+    courses: &'a [Vec<Vec3>],
+    n: usize,
+}
+
+impl Member<Courses<'_>> for Racer {
+    fn step(&mut self, _: &Courses<'_>, action: &[f64]) -> Stepped {
+        match self.env.step(action) {
+            Ok(s) => Stepped {
+                reward: s.reward,
+                done: s.done(),
+                truncated: s.truncated,
+                end: s.info.end,
+            },
+            Err(_) => Stepped {
+                reward: 0.0,
+                done: true,
+                truncated: false,
+                end: Some(EndReason::InvalidAction),
+            },
+        }
+    }
+
+    fn summary(&self, _: &Courses<'_>, s: &Stepped) -> EpisodeSummary {
+        let info = self.env.info();
+        summary(&info, s.truncated, s.end.or(info.end), self.env.drawn())
+    }
+
+    fn reset(&mut self, c: &Courses<'_>) {
+        let course = &c.courses[self.next % c.courses.len()];
+        self.next += c.n;
+        self.env
+            .reset_with_waypoints(course)
+            .expect("course validated in CourseVecEnv::new");
+    }
+
+    fn observe(&self, _: &Courses<'_>, out: &mut [f64]) {
+        out.copy_from_slice(self.env.observation());
+    }
 }
 
 fn summary(
@@ -59,23 +108,16 @@ impl CourseVecEnv {
         let spec = envs[0].spec();
         let n = envs.len();
         Ok(CourseVecEnv {
-            envs,
+            envs: envs
+                .into_iter()
+                .enumerate()
+                .map(|(next, env)| Racer { env, next })
+                .collect(),
             courses,
-            next: (0..n).collect(),
             obs_dim: spec.obs_dim(),
             action_dim: spec.action_dim(),
             finished: Vec::with_capacity(n),
         })
-    }
-
-    fn start(&mut self, i: usize, obs: &mut [f64]) {
-        let n = self.envs.len();
-        let c = &self.courses[self.next[i] % self.courses.len()];
-        self.next[i] += n;
-        let o = self.envs[i]
-            .reset_with_waypoints(c)
-            .expect("course validated in CourseVecEnv::new");
-        obs[i * self.obs_dim..(i + 1) * self.obs_dim].copy_from_slice(o);
     }
 }
 
@@ -93,8 +135,13 @@ impl VecEnvironment for CourseVecEnv {
     }
 
     fn reset_all(&mut self, obs: &mut [f64]) {
-        for i in 0..self.envs.len() {
-            self.start(i, obs);
+        let shared = Courses {
+            courses: &self.courses,
+            n: self.envs.len(),
+        };
+        for (e, o) in self.envs.iter_mut().zip(obs.chunks_exact_mut(self.obs_dim)) {
+            e.reset(&shared);
+            e.observe(&shared, o);
         }
     }
 
@@ -106,26 +153,19 @@ impl VecEnvironment for CourseVecEnv {
         dones: &mut [bool],
         truncated: &mut [bool],
     ) {
-        let (od, ad) = (self.obs_dim, self.action_dim);
-        for i in 0..self.envs.len() {
-            let env = &mut self.envs[i];
-            let (r, done, trunc, end) = match env.step(&actions[i * ad..(i + 1) * ad]) {
-                Ok(s) => {
-                    obs[i * od..(i + 1) * od].copy_from_slice(s.obs);
-                    (s.reward, s.done(), s.truncated, s.info.end)
-                }
-                Err(_) => (0.0, true, false, Some(EndReason::InvalidAction)),
-            };
-            rewards[i] = r;
-            dones[i] = done;
-            truncated[i] = trunc;
-            if done {
-                let info = env.info();
-                self.finished
-                    .push(summary(&info, trunc, end.or(info.end), env.drawn()));
-                self.start(i, obs);
-            }
-        }
+        let shared = Courses {
+            courses: &self.courses,
+            n: self.envs.len(),
+        };
+        let out = Out {
+            obs,
+            rewards,
+            dones,
+            truncated,
+            finished: &mut self.finished,
+        };
+        let dims = (self.obs_dim, self.action_dim);
+        step_all(&mut self.envs, &shared, AutoReset::SameStep, actions, dims, out);
     }
 
     fn drain_finished(&mut self, out: &mut Vec<EpisodeSummary>) {

@@ -1,5 +1,6 @@
 //! The interface a learner uses to step many environments at once.
 
+pub(crate) mod autoreset;
 pub mod course_list;
 pub mod point_mass;
 pub mod waypoint;

@@ -12,6 +12,8 @@
 //! (0–4096, default 0), `max_steps` (1–1 000 000, default 40), `tolerance` (> 0, default 0.1), `dt`
 //! (> 0, default 0.1), `range` (4·tolerance to 1e6, default 1.0).
 
+use crate::env::vec::autoreset::{step_all, Member, Out, Stepped};
+use crate::env::vec::waypoint::AutoReset;
 use crate::env::{EndReason, EpisodeSummary, VecEnvironment};
 use crate::{Error, Result};
 use rand::{Rng, SeedableRng};
@@ -229,6 +231,63 @@ impl PointMassVec {
     }
 }
 
+/// What the point masses of one [`PointMassVec`] share.
+struct Shared<'a> {
+    cfg: &'a PointMassConfig,
+    courses: &'a [Vec<[f64; 3]>],
+    n: usize,
+}
+
+impl Member<Shared<'_>> for Mass {
+    fn step(&mut self, sh: &Shared<'_>, a: &[f64]) -> Stepped {
+        self.steps += 1;
+        let (reward, end) = if a.iter().all(|v| v.is_finite()) {
+            let before = dist(&self.goal, &self.x);
+            for (x, &u) in self.x.iter_mut().zip(a) {
+                *x += sh.cfg.dt * u.clamp(-1.0, 1.0);
+            }
+            let after = dist(&self.goal, &self.x);
+            if after < sh.cfg.tolerance {
+                (before - after + 1.0, Some(EndReason::Success))
+            } else if self.steps >= sh.cfg.max_steps {
+                (before - after, Some(EndReason::TimeLimit))
+            } else {
+                (before - after, None)
+            }
+        } else {
+            (0.0, Some(EndReason::InvalidAction))
+        };
+        self.ret += reward;
+        Stepped {
+            reward,
+            done: end.is_some(),
+            truncated: end == Some(EndReason::TimeLimit),
+            end,
+        }
+    }
+
+    fn summary(&self, sh: &Shared<'_>, s: &Stepped) -> EpisodeSummary {
+        EpisodeSummary {
+            episode_return: self.ret,
+            length: self.steps,
+            success: s.end == Some(EndReason::Success),
+            t_end: self.steps as f64 * sh.cfg.dt,
+            path_length: self.d0,
+            truncated: s.truncated,
+            end_reason: s.end,
+            drawn: None,
+        }
+    }
+
+    fn reset(&mut self, sh: &Shared<'_>) {
+        PointMassVec::reset_one(sh.cfg, self, sh.courses, sh.n);
+    }
+
+    fn observe(&self, sh: &Shared<'_>, out: &mut [f64]) {
+        PointMassVec::write_obs(sh.cfg, self, out);
+    }
+}
+
 impl VecEnvironment for PointMassVec {
     fn num_envs(&self) -> usize {
         self.envs.len()
@@ -258,45 +317,20 @@ impl VecEnvironment for PointMassVec {
         dones: &mut [bool],
         truncated: &mut [bool],
     ) {
-        let (od, ad, n) = (self.cfg.obs_dim(), self.cfg.dim, self.envs.len());
-        for (i, m) in self.envs.iter_mut().enumerate() {
-            let a = &actions[i * ad..(i + 1) * ad];
-            m.steps += 1;
-            let (reward, end) = if a.iter().all(|v| v.is_finite()) {
-                let before = dist(&m.goal, &m.x);
-                for (x, &u) in m.x.iter_mut().zip(a) {
-                    *x += self.cfg.dt * u.clamp(-1.0, 1.0);
-                }
-                let after = dist(&m.goal, &m.x);
-                if after < self.cfg.tolerance {
-                    (before - after + 1.0, Some(EndReason::Success))
-                } else if m.steps >= self.cfg.max_steps {
-                    (before - after, Some(EndReason::TimeLimit))
-                } else {
-                    (before - after, None)
-                }
-            } else {
-                (0.0, Some(EndReason::InvalidAction))
-            };
-            m.ret += reward;
-            rewards[i] = reward;
-            dones[i] = end.is_some();
-            truncated[i] = end == Some(EndReason::TimeLimit);
-            if let Some(r) = end {
-                self.finished.push(EpisodeSummary {
-                    episode_return: m.ret,
-                    length: m.steps,
-                    success: r == EndReason::Success,
-                    t_end: m.steps as f64 * self.cfg.dt,
-                    path_length: m.d0,
-                    truncated: r == EndReason::TimeLimit,
-                    end_reason: Some(r),
-                    drawn: None,
-                });
-                Self::reset_one(&self.cfg, m, &self.courses, n);
-            }
-            Self::write_obs(&self.cfg, m, &mut obs[i * od..(i + 1) * od]);
-        }
+        let shared = Shared {
+            cfg: &self.cfg,
+            courses: &self.courses,
+            n: self.envs.len(),
+        };
+        let out = Out {
+            obs,
+            rewards,
+            dones,
+            truncated,
+            finished: &mut self.finished,
+        };
+        let dims = (self.cfg.obs_dim(), self.cfg.dim);
+        step_all(&mut self.envs, &shared, AutoReset::SameStep, actions, dims, out);
     }
 
     fn drain_finished(&mut self, out: &mut Vec<EpisodeSummary>) {

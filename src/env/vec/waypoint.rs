@@ -21,6 +21,7 @@
 use crate::env::config::EnvConfig;
 use crate::env::environment::{Environment, StepInfo};
 use crate::env::termination::EndReason;
+use crate::env::vec::autoreset::{step_all, Member, Out, Stepped};
 use crate::env::vec::{EpisodeSummary, VecEnvironment};
 use crate::env::vehicle::Vehicle;
 use crate::env::waypoint_env::{EpisodeState, WaypointEnv};
@@ -84,13 +85,47 @@ struct Envs<V: Vehicle> {
     autoreset: AutoReset,
 }
 
-/// Output buffers of a step, for the envs of one chunk.
-struct Out<'a> {
-    obs: &'a mut [f64],
-    rewards: &'a mut [f64],
-    dones: &'a mut [bool],
-    truncated: &'a mut [bool],
-    finished: &'a mut Vec<EpisodeSummary>,
+impl<V: Vehicle> Member<()> for Slot<V> {
+    fn step(&mut self, _: &(), action: &[f64]) -> Stepped {
+        let r = self.env.step_lenient(action);
+        Stepped {
+            reward: r.reward,
+            done: r.done(),
+            truncated: r.truncated,
+            end: r.end,
+        }
+    }
+
+    fn summary(&self, _: &(), stepped: &Stepped) -> EpisodeSummary {
+        let info = self.env.current_info();
+        EpisodeSummary {
+            episode_return: info.episode_return,
+            length: info.steps,
+            success: info.completion_time.is_some(),
+            t_end: info.t,
+            path_length: info.path_length,
+            truncated: stepped.truncated,
+            end_reason: stepped.end,
+            drawn: self.env.drawn(),
+        }
+    }
+
+    fn keep_final(&mut self) {
+        self.final_obs.copy_from_slice(self.env.obs());
+        self.final_info = Some(self.env.current_info());
+    }
+
+    fn reset(&mut self, _: &()) {
+        reset_slot(self);
+    }
+
+    fn observe(&self, _: &(), out: &mut [f64]) {
+        out.copy_from_slice(self.env.obs());
+    }
+
+    fn pending_reset(&mut self) -> Option<&mut bool> {
+        Some(&mut self.pending_reset)
+    }
 }
 
 impl<V: Vehicle> Envs<V> {
@@ -103,44 +138,14 @@ impl<V: Vehicle> Envs<V> {
 
     #[inline]
     fn step(&mut self, actions: &[f64], out: Out<'_>) {
-        let (od, ad) = (V::OBS_DIM, V::ACTION_DIM);
-        for (i, slot) in self.slots.iter_mut().enumerate() {
-            if slot.pending_reset {
-                slot.pending_reset = false;
-                reset_slot(slot);
-                out.rewards[i] = 0.0;
-                out.dones[i] = false;
-                out.truncated[i] = false;
-                out.obs[i * od..(i + 1) * od].copy_from_slice(slot.env.obs());
-                continue;
-            }
-            let r = slot.env.step_lenient(&actions[i * ad..(i + 1) * ad]);
-            out.rewards[i] = r.reward;
-            out.dones[i] = r.done();
-            out.truncated[i] = r.truncated;
-            if r.done() {
-                let info = slot.env.current_info();
-                out.finished.push(EpisodeSummary {
-                    episode_return: info.episode_return,
-                    length: info.steps,
-                    success: info.completion_time.is_some(),
-                    t_end: info.t,
-                    path_length: info.path_length,
-                    truncated: r.truncated,
-                    end_reason: r.end,
-                    drawn: slot.env.drawn(),
-                });
-                slot.final_obs.copy_from_slice(slot.env.obs());
-                slot.final_info = Some(info);
-                match self.autoreset {
-                    AutoReset::SameStep => {
-                        reset_slot(slot);
-                    }
-                    AutoReset::NextStep => slot.pending_reset = true,
-                }
-            }
-            out.obs[i * od..(i + 1) * od].copy_from_slice(slot.env.obs());
-        }
+        step_all(
+            &mut self.slots,
+            &(),
+            self.autoreset,
+            actions,
+            (V::OBS_DIM, V::ACTION_DIM),
+            out,
+        );
     }
 }
 
