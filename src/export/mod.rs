@@ -11,12 +11,34 @@
 //!    policy flies the mean);
 //! 4. the squash of [`ActionSquash`], in f64 as [`ActionSquash::apply`]: none (`a = u`), clip
 //!    (`a = clamp(u, low, high)`) or tanh (`a = low + (tanh u + 1)·½·(high − low)`).
+//!
+//! The only free text in the generated files is the `origin` the caller names (the checkpoint's
+//! file name, its env kind and step): it goes through [`plain_text`] first, so a file name or a
+//! forged checkpoint cannot end the C comment it sits in, splice lines or reach a doc string
+//! with control characters or markup.
 
 pub mod c;
 pub mod onnx;
 
 use crate::policy::obs_norm::{OBS_CLIP, OBS_VAR_EPS};
 use crate::policy::{ActionSquash, Activation, Policy};
+
+/// `s` reduced to characters that are inert in a C comment, a protobuf doc string and HTML:
+/// ASCII letters, digits, space and `._-+=,:;()[]#@%~/` are kept, any other character becomes
+/// `_`. Without `*` nothing closes or opens a comment, without `\` and `?` no line splice or
+/// `??/` trigraph joins lines, without control characters the text stays on its line, and
+/// without `<`, `&` and quotes no markup or string literal starts.
+pub fn plain_text(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || " ._-+=,:;()[]#@%~/".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
 
 /// One dense layer `y = act(W x + b)` of the exported actor.
 #[derive(Clone, Debug, PartialEq)]

@@ -11,7 +11,7 @@
 //! Field numbers are those of `onnx.proto` (ModelProto, GraphProto, NodeProto, AttributeProto,
 //! TensorProto, ValueInfoProto, TypeProto, TensorShapeProto, OperatorSetIdProto).
 
-use super::ExportedPolicy;
+use super::{plain_text, ExportedPolicy};
 use crate::io::write_atomic;
 use crate::policy::{ActionSquash, Activation};
 use crate::Result;
@@ -124,7 +124,7 @@ impl Graph {
 }
 
 /// The ONNX model of `p` as protobuf bytes; `origin` (e.g. the checkpoint path) goes into the
-/// graph's doc string.
+/// graph's doc string as its [`plain_text`].
 pub fn model_bytes(p: &ExportedPolicy, origin: &str) -> Vec<u8> {
     let mut g = Graph::default();
     let mut x = "obs".to_string();
@@ -194,7 +194,7 @@ pub fn model_bytes(p: &ExportedPolicy, origin: &str) -> Vec<u8> {
     for t in &g.initializers {
         graph = graph.msg(5, t);
     }
-    let doc = format!("flyonic policy from {origin}: {}", p.describe());
+    let doc = format!("flyonic policy from {}: {}", plain_text(origin), p.describe());
     graph = graph
         .string(10, &doc)
         .msg(11, &float_batch("obs", p.obs_dim))

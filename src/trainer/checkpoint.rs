@@ -24,15 +24,18 @@
 //! single changed byte changes the hash. Checkpoints written before the key existed load without
 //! the check.
 //!
-//! On load every tensor must hold finite numbers (weights, ADAM moments, observation statistics,
-//! the rollout, the current observations) and ADAM's scalars must be in range; the error names the
-//! file and the tensor. Sizes declared by the embedded config are checked against the file before
-//! a network is built, so a damaged config cannot make `eval` or `fly` allocate a huge network.
+//! On load `env_kind` must be one of [`ENV_KINDS`] (an allow-list: the kind is written into
+//! exported C, ONNX and flight files), every tensor must hold finite numbers (weights, ADAM
+//! moments, observation statistics, the rollout, the current observations) and ADAM's scalars
+//! must be in range; the error names the file and the tensor. Sizes declared by the embedded
+//! config are checked against the file before a network is built, so a damaged config cannot
+//! make `eval` or `fly` allocate a huge network.
 //!
 //! Files are written atomically ([`crate::io::write_atomic`]), so a crash or Ctrl-C never leaves a
 //! half-written checkpoint.
 
 use super::config::{PolicyConfig, TrainConfig};
+use super::env_factory::{env_kinds_allowed, ENV_KINDS};
 use super::learner::Learner;
 use crate::io::write_atomic;
 use crate::policy::{ActorCritic, Adam, Policy, RunningMeanStd, TensorInfo};
@@ -419,6 +422,13 @@ impl Checkpoint {
                 "checkpoint format {} v{} is not supported (this build reads {FORMAT} v{VERSION})",
                 meta.format, meta.version
             )));
+        }
+        if !ENV_KINDS.contains(&meta.env_kind.as_str()) {
+            return Err(Error::invalid(
+                format!("env_kind (checkpoint metadata of {})", path.display()),
+                format!("{:?}", meta.env_kind),
+                env_kinds_allowed(),
+            ));
         }
         let config = TrainConfig::from_toml_str(&meta.config_toml, path)
             .map_err(|e| parse(format!("the embedded training config is invalid: {e}")))?;

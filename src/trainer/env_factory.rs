@@ -10,6 +10,19 @@ use super::toy_env::{PointMassConfig, PointMassVec};
 use crate::env::{make_env, EnvConfig, VecEnvironment};
 use crate::{Error, Result};
 
+/// Every environment kind a config's `env` key and a checkpoint's `env_kind` may name (an
+/// allow-list: a checkpoint naming another is refused on load, so no other text reaches the
+/// files written from it).
+pub const ENV_KINDS: [&str; 4] = ["quadrotor3d", "vtol2d", "office", "point_mass"];
+
+/// [`ENV_KINDS`] as the allowed values of an error message: `must be "quadrotor3d", … or
+/// "point_mass"`.
+pub(crate) fn env_kinds_allowed() -> String {
+    let quoted: Vec<String> = ENV_KINDS.iter().map(|k| format!("\"{k}\"")).collect();
+    let (last, rest) = quoted.split_last().expect("ENV_KINDS is not empty");
+    format!("must be {} or {last}", rest.join(", "))
+}
+
 /// A parsed `[env]` table.
 #[derive(Clone, Debug, PartialEq)]
 pub enum EnvChoice {
@@ -67,7 +80,7 @@ impl EnvChoice {
             other => Err(Error::invalid(
                 "env.env",
                 format!("\"{other}\""),
-                "must be \"quadrotor3d\", \"vtol2d\", \"office\" or \"point_mass\"",
+                env_kinds_allowed(),
             )),
         }
     }

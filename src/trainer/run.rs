@@ -809,6 +809,23 @@ fn open_run<'a>(
             cfg.phases().len()
         )));
     }
+    // The phase name goes into every train.csv and eval.csv row: only the config's own
+    // (validated) name of that phase is taken from a checkpoint.
+    if let Some(c) = state
+        .curriculum
+        .as_ref()
+        .filter(|c| c.name != cfg.phases()[c.phase].name)
+    {
+        return Err(Error::invalid(
+            format!("curriculum.name (run bookkeeping of {})", ckpt_path.display()),
+            format!("{:?}", c.name),
+            format!(
+                "must be the name of curriculum.phase[{}], {:?}: the checkpoint is corrupt",
+                c.phase,
+                cfg.phases()[c.phase].name
+            ),
+        ));
+    }
     let phase_cfg = cfg.phase_config(state.curriculum.as_ref().map_or(0, |c| c.phase));
     let choice = EnvChoice::parse(&phase_cfg.env)?;
     let mut env = choice.make_vec_env(n, phase_cfg.seed, cfg.threads)?;

@@ -73,7 +73,7 @@ fn bytes(b: &[u8], field: u64) -> Vec<&[u8]> {
         .collect()
 }
 
-fn one(b: &[u8], field: u64) -> &[u8] {
+pub(crate) fn one(b: &[u8], field: u64) -> &[u8] {
     let v = bytes(b, field);
     assert_eq!(v.len(), 1, "field {field}");
     v[0]
@@ -86,7 +86,7 @@ fn int(b: &[u8], field: u64) -> u64 {
     }
 }
 
-fn text(b: &[u8]) -> String {
+pub(crate) fn text(b: &[u8]) -> String {
     String::from_utf8(b.to_vec()).unwrap()
 }
 
@@ -105,7 +105,7 @@ fn value_info(b: &[u8]) -> (String, u64, Vec<String>) {
 }
 
 /// Decode a model and check it against `p`; returns the node op types.
-fn check(p: &ExportedPolicy, model: &[u8]) -> Vec<String> {
+pub(crate) fn check(p: &ExportedPolicy, model: &[u8]) -> Vec<String> {
     assert_eq!(int(model, 1), 7, "ir_version");
     assert_eq!(int(one(model, 8), 2), 13, "opset");
     let g = one(model, 7);

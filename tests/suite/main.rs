@@ -19,6 +19,7 @@ mod env_rollout_cases;
 mod env_vec;
 mod eval_robustness;
 mod export_c;
+mod export_forged;
 mod export_onnx;
 mod integrators;
 mod no_spec_citations;
