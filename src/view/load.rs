@@ -8,7 +8,7 @@
 //! omega_b_z` (or `wx_b, wy_b, wz_b`); `progress`, `reached`, `reward`. Any other column is ignored,
 //! so `flyonic fly`'s own `trajectory.csv` reads too.
 
-use super::{round6, Course, Flight, Rotors, Vehicle};
+use super::{round6, round_times, Course, Flight, Rotors, Vehicle};
 use crate::env::EnvKind;
 use crate::error::{Error, Result};
 use crate::params::{Coefficients, CrazyflieParams, VtolParams};
@@ -145,7 +145,7 @@ pub fn from_json(
             }
         }
         sum += p.reward.unwrap_or(0.0);
-        flight.t.push(round6(p.t));
+        flight.t.push(p.t);
         flight.x_w.push(x);
         flight.speed.push(round6(p.speed.unwrap_or(0.0)));
         push(&mut flight.r_w, r);
@@ -161,6 +161,7 @@ pub fn from_json(
     if flight.t.is_empty() {
         return Err("no recorded point with a finite state (`points` is empty)".into());
     }
+    round_times(&mut flight.t);
     actions.truncate(flight.t.len() - 1);
     if let Some(last) = actions.last().cloned() {
         actions.push(last);
@@ -329,24 +330,31 @@ pub fn from_csv(text: &str, label: &str, description: &str) -> std::result::Resu
             sum += num(c)?;
             v.push(round6(sum));
         }
-        let speed = match (cols.speed, f.x_w.last(), f.t.last()) {
-            (Some(c), _, _) => num(c)?,
-            (None, Some(x0), Some(t0)) => {
-                let d: f64 = (0..3).map(|i| (x[i] - x0[i]).powi(2)).sum();
-                d.sqrt() / (t - t0)
-            }
-            (None, _, _) => 0.0,
+        // Without a speed column: the distance from the previous (rounded) position for now,
+        // divided by the time step once the times are rounded (below).
+        let speed = match (cols.speed, f.x_w.last()) {
+            (Some(c), _) => round6(num(c)?),
+            (None, Some(x0)) => (0..3).map(|i| (x[i] - x0[i]).powi(2)).sum::<f64>().sqrt(),
+            (None, None) => 0.0,
         };
-        f.t.push(round6(t));
+        f.t.push(t);
         f.x_w.push(x.map(round6));
-        f.speed.push(round6(speed));
+        f.speed.push(speed);
     }
     if f.t.is_empty() {
         return Err("no data rows after the header".into());
     }
-    if cols.speed.is_none() && f.speed.len() > 1 {
-        // The first instant has no earlier position: take the speed of the first step.
-        f.speed[0] = f.speed[1];
+    let raw = cols.speed.is_none().then(|| f.t.clone());
+    round_times(&mut f.t);
+    if let Some(raw) = raw {
+        // Distance over the step from the previous rounded instant to this one as read.
+        for ((s, t), t0) in f.speed.iter_mut().zip(&raw).skip(1).zip(&f.t) {
+            *s = round6(*s / (t - t0));
+        }
+        if f.speed.len() > 1 {
+            // The first instant has no earlier position: take the speed of the first step.
+            f.speed[0] = f.speed[1];
+        }
     }
     Ok(f)
 }

@@ -254,7 +254,28 @@ fn html_escape(s: &str) -> String {
 /// `x` to 6 significant digits (sub-millimetre on a course of tens of metres), which keeps a
 /// page of ten 1 000-step flights at a few megabytes.
 pub(crate) fn round6(x: f64) -> f64 {
-    format!("{x:.5e}").parse().unwrap_or(x)
+    round_significant(x, 6)
+}
+
+/// `x` to `digits` significant digits (1 to 17; 17 gives `x` back).
+pub(crate) fn round_significant(x: f64, digits: usize) -> f64 {
+    format!("{x:.*e}", digits - 1).parse().unwrap_or(x)
+}
+
+/// Round a flight's times (strictly increasing, as read) for the page: to 6 significant digits
+/// like every other number, or to the fewest digits beyond 6 that move no time by more than a
+/// twentieth of the flight's shortest step, which keeps them strictly increasing and the steps
+/// (and the speeds computed from them) within a tenth. A long flight needs more: from 1 000 s on,
+/// 6 digits are 10 ms apart, from 10 000 s on 0.1 s, against a 25 ms step. At 17 digits every
+/// time is kept exactly.
+pub(crate) fn round_times(t: &mut [f64]) {
+    let step = t.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+    let fits = |digits: usize| {
+        t.iter()
+            .all(|&x| (round_significant(x, digits) - x).abs() <= step / 20.0)
+    };
+    let digits = (6..17).find(|&d| fits(d)).unwrap_or(17);
+    t.iter_mut().for_each(|x| *x = round_significant(*x, digits));
 }
 
 #[cfg(test)]

@@ -267,3 +267,71 @@ fn shared_courses_are_stored_once_and_markup_in_names_is_escaped() {
     );
     assert!(Scene::default().to_html("x").is_err());
 }
+
+/// The times of a flight of `steps` steps of 25 ms, summed as the integrators do (`t + dt`).
+fn flight_times(steps: usize) -> Vec<f64> {
+    let mut t = vec![0.0];
+    for _ in 0..steps {
+        t.push(t[t.len() - 1] + 0.025);
+    }
+    t
+}
+
+/// `page` holds `raw` (25 ms steps) strictly increasing, each to within a twentieth of a step.
+fn assert_times(page: &[f64], raw: &[f64]) {
+    assert_eq!(page.len(), raw.len());
+    assert!(page.windows(2).all(|w| w[0] < w[1]), "strictly increasing");
+    for (a, b) in page.iter().zip(raw) {
+        assert!((a - b).abs() <= 0.025 / 20.0, "{a} for {b}");
+    }
+}
+
+/// A 12 000 s flight (480 000 steps): past 10 000 s six significant digits are 0.1 s apart, and
+/// the sum `t + dt` gives 10000.099999924603 after 10000.075000000016; both pages keep the times
+/// apart and close to the recorded ones. A short flight's times keep their 6 digits.
+#[test]
+fn a_12000_s_flight_keeps_its_times_apart() {
+    let t = flight_times(480_000);
+    assert_eq!(t[400_004], 10000.099999924603);
+    // JSON of `flyonic fly`: the points from 9 999.75 s to 10 000.25 s, each a copy of a real one.
+    let mut v = read_json(POLICY);
+    let point = v["points"][1].clone();
+    let tail = &t[399_990..=400_010];
+    v["points"] = tail
+        .iter()
+        .map(|&t| {
+            let mut p = point.clone();
+            p["t"] = t.into();
+            p
+        })
+        .collect();
+    let (f, _) = load::from_json(&v.to_string(), "long", Coefficients::Corrected).unwrap();
+    assert_times(&f.t, tail);
+    // A trajectory CSV of the whole flight, at 1 m/s round a circle of 1 m. Without a speed
+    // column the page divides the distance by the step from the previous instant as rounded.
+    let mut csv = String::from("t,x,y,z\n");
+    for &t in &t {
+        csv.push_str(&format!("{t},{},{},1\n", t.cos(), t.sin()));
+    }
+    let f = load::from_csv(&csv, "long", "12 000 s").unwrap();
+    assert_times(&f.t, &t);
+    let worst = f.speed.iter().map(|s| (s - 1.0).abs()).fold(0.0, f64::max);
+    let at = f.speed.iter().position(|s| (s - 1.0).abs() == worst).unwrap();
+    assert!(
+        worst < 1e-3,
+        "1 m/s throughout: {} at t = {}",
+        f.speed[at],
+        f.t[at]
+    );
+    // The shipped flight (a few seconds): 6 significant digits, as every number on the page.
+    let raw: Vec<f64> = read_json(POLICY)["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["t"].as_f64().unwrap())
+        .collect();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(POLICY);
+    let (f, _) = load::flight_file(&path, "short", Coefficients::Corrected).unwrap();
+    let six: Vec<f64> = raw.iter().map(|t| format!("{t:.5e}").parse().unwrap()).collect();
+    assert_eq!(f.t, six[..f.t.len()]);
+}
