@@ -4,7 +4,6 @@
 
 use flyonic::env::EpisodeSummary;
 use flyonic::robustness::{self, SweepOptions, SweepSpec};
-use flyonic::Error;
 use std::path::Path;
 
 fn num(x: f64) -> serde_json::Value {
@@ -56,12 +55,9 @@ pub fn run_robustness(
             p.push(ext);
             std::path::PathBuf::from(p)
         };
-        if let Some(dir) = prefix.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        }
         let (c, s) = (with(".csv"), with(".svg"));
-        std::fs::write(&c, &csv).map_err(|e| Error::io(&c, e))?;
-        std::fs::write(&s, robustness::to_svg(spec.parameter, &rows)).map_err(|e| Error::io(&s, e))?;
+        let svg = robustness::to_svg(spec.parameter, &rows);
+        flyonic::io::write_all_atomic(&[(&c, csv.as_bytes()), (&s, svg.as_bytes())])?;
         eprintln!("wrote {} and {}", c.display(), s.display());
     }
     Ok(())

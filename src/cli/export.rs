@@ -10,7 +10,8 @@ use std::process::ExitCode;
 /// Export formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum Format {
-    /// C99 source and header (`flyonic_policy.c`, `flyonic_policy.h`) in the directory --out.
+    /// C99 source and header (`flyonic_policy.c`, `flyonic_policy.h`) in the directory --out
+    /// (created if missing; a name ending in .c or .h is refused as a file name).
     C,
     /// One ONNX model file (opset 13) at --out.
     Onnx,
@@ -35,7 +36,7 @@ pub struct ExportArgs {
     /// Output format.
     #[arg(long, value_enum)]
     format: Format,
-    /// Output directory (c) or file (onnx).
+    /// Output directory (c: it gets flyonic_policy.h and flyonic_policy.c) or file (onnx).
     #[arg(long, value_name = "DIR|FILE")]
     out: PathBuf,
     /// Verification aid: also print the Rust policy's deterministic actions for the observations
@@ -74,8 +75,43 @@ fn read_obs_csv(path: &Path, n: usize) -> flyonic::Result<Vec<f64>> {
     Ok(obs)
 }
 
+/// `--out` of the C export names a directory: an existing one, or a new path whose name does not
+/// end in `.c` or `.h` (such a name means a file, and would silently become a directory).
+fn check_c_out(out: &Path) -> flyonic::Result<()> {
+    let file_like = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("c") || e.eq_ignore_ascii_case("h"));
+    match std::fs::metadata(out) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(Error::invalid(
+            "--out",
+            out.display(),
+            format!(
+                "must name a directory for the C export (it gets {} and {}); this is an existing file",
+                c::HEADER,
+                c::SOURCE
+            ),
+        )),
+        Err(_) if file_like => Err(Error::invalid(
+            "--out",
+            out.display(),
+            format!(
+                "must name a directory for the C export (it gets {} and {}), not a file: drop the \
+                 .c/.h name, e.g. --out {}",
+                c::HEADER,
+                c::SOURCE,
+                out.with_extension("").display()
+            ),
+        )),
+        Err(_) => Ok(()),
+    }
+}
+
 /// Run `flyonic export`.
 pub fn run(args: ExportArgs) -> flyonic::Result<ExitCode> {
+    if args.format == Format::C {
+        check_c_out(&args.out)?;
+    }
     let mut loaded = load_policy(&args.policy)?;
     let p = ExportedPolicy::from_policy(&loaded.policy);
     let origin = args.policy.file_name().map_or_else(

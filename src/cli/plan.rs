@@ -102,12 +102,10 @@ pub fn run(args: PlanArgs) -> flyonic::Result<ExitCode> {
     }
     println!("search                {} inner solves, {wall:.2} s", p.solves);
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let csv = dir.join("plan.csv");
-        std::fs::write(&csv, to_csv(&p)).map_err(|e| Error::io(&csv, e))?;
-        let svg = dir.join("plan.svg");
+        let (csv, svg) = (dir.join("plan.csv"), dir.join("plan.svg"));
         let traj = as_trajectory(&cfg, &points, &p, args.seed)?;
-        std::fs::write(&svg, flyonic::plot::trajectory::svg(&traj)).map_err(|e| Error::io(&svg, e))?;
+        let (csv_text, svg_text) = (to_csv(&p), flyonic::plot::trajectory::svg(&traj));
+        flyonic::io::write_all_atomic(&[(&csv, csv_text.as_bytes()), (&svg, svg_text.as_bytes())])?;
         println!("wrote {}\nwrote {}", csv.display(), svg.display());
     }
     Ok(ExitCode::SUCCESS)

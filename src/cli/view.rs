@@ -96,10 +96,7 @@ fn write_page(
     }
     let title = format!("flyonic · {}", used.join(" · "));
     let html = scene.to_html(&title)?;
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
-    std::fs::write(out, html).map_err(|e| Error::io(out, e))?;
+    flyonic::io::write_atomic(out, html.as_bytes())?;
     Ok(out.to_path_buf())
 }
 

@@ -228,11 +228,11 @@ impl Trajectory {
     }
 
     /// Write `trajectory.csv`, `trajectory.json`, `trajectory.svg` (path and speed),
-    /// `attitude.svg` and `actions.svg` (rotor commands) into `dir` (created if needed); returns
+    /// `attitude.svg` and `actions.svg` (rotor commands) into `dir` (created if needed; the files
+    /// written atomically, none if one exists as something other than a regular file); returns
     /// the paths.
     pub fn write_files(&self, dir: &Path) -> Result<Vec<std::path::PathBuf>> {
         use crate::plot::trajectory::{actions_svg, attitude_svg, svg};
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         let files = [
             ("trajectory.csv", self.to_csv()),
             ("trajectory.json", self.to_json()?),
@@ -240,12 +240,13 @@ impl Trajectory {
             ("attitude.svg", attitude_svg(self)),
             ("actions.svg", actions_svg(self)),
         ];
-        let mut paths = Vec::with_capacity(files.len());
-        for (name, text) in files {
-            let f = dir.join(name);
-            std::fs::write(&f, text).map_err(|e| Error::io(&f, e))?;
-            paths.push(f);
-        }
+        let paths: Vec<std::path::PathBuf> = files.iter().map(|(name, _)| dir.join(name)).collect();
+        let writes: Vec<(&Path, &[u8])> = paths
+            .iter()
+            .zip(&files)
+            .map(|(p, (_, text))| (p.as_path(), text.as_bytes()))
+            .collect();
+        crate::io::write_all_atomic(&writes)?;
         Ok(paths)
     }
 }

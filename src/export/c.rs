@@ -11,7 +11,7 @@
 //! not bit for bit.
 
 use super::{plain_text, DenseLayer, ExportedPolicy};
-use crate::io::write_atomic;
+use crate::io::write_all_atomic;
 use crate::policy::{ActionSquash, Activation};
 use crate::Result;
 use std::fmt::Write;
@@ -215,11 +215,11 @@ fn body(p: &ExportedPolicy) -> String {
 }
 
 /// Write `flyonic_policy.h` and `flyonic_policy.c` into `dir` (created if missing, files written
-/// atomically); returns their paths.
+/// atomically, neither if one of them exists as something other than a regular file); returns
+/// their paths.
 pub fn write(p: &ExportedPolicy, dir: &Path, origin: &str) -> Result<[PathBuf; 2]> {
     let s = sources(p, origin);
     let (h, c) = (dir.join(HEADER), dir.join(SOURCE));
-    write_atomic(&h, s.header.as_bytes())?;
-    write_atomic(&c, s.source.as_bytes())?;
+    write_all_atomic(&[(&h, s.header.as_bytes()), (&c, s.source.as_bytes())])?;
     Ok([h, c])
 }

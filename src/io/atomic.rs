@@ -42,17 +42,34 @@ pub fn check_regular_target(path: &Path) -> Result<()> {
 
 /// Write `bytes` to `path` atomically (module docs); creates missing parent folders.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if path.file_name().is_none() {
-        return Err(Error::invalid("output path", path.display(), "must name a file"));
+    write_all_atomic(&[(path, bytes)])
+}
+
+/// Write several files with [`write_atomic`], every target checked before the first is written:
+/// a refused one leaves all of them as they were (the two files of a C export, the files of a
+/// flight).
+pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
+    for (path, _) in files {
+        if path.file_name().is_none() {
+            return Err(Error::invalid("output path", path.display(), "must name a file"));
+        }
+        check_regular_target(path)?;
+        check_regular_target(&temporary_of(path))?;
     }
-    check_regular_target(path)?;
+    for (path, bytes) in files {
+        replace(path, bytes)?;
+    }
+    Ok(())
+}
+
+/// The write of [`write_atomic`] once `path` is checked: temporary, flush, rename, folder sync.
+fn replace(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let tmp = temporary_of(path);
-    check_regular_target(&tmp)?;
     let written = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;

@@ -5,4 +5,4 @@ pub mod atomic;
 pub(crate) mod json_f64;
 pub mod number_text;
 
-pub use atomic::write_atomic;
+pub use atomic::{write_all_atomic, write_atomic};

@@ -154,13 +154,22 @@ pub struct CsvLog {
 }
 
 impl CsvLog {
-    /// Start a new file (an existing one is replaced).
+    /// Start a new file holding the header (an existing regular file is replaced, anything else
+    /// refused: [`crate::io::write_atomic`]).
     pub fn create(path: &Path, header: &[&str]) -> Result<Self> {
-        let mut file = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| Error::io(path, e))?);
-        writeln!(file, "{}", header.join(",")).map_err(|e| Error::io(path, e))?;
+        Self::continue_with(path, header, header.join(",") + "\n")
+    }
+
+    /// Write `text` (the header and the rows kept) atomically, then open the file to append.
+    fn continue_with(path: &Path, header: &[&str], text: String) -> Result<Self> {
+        crate::io::write_atomic(path, text.as_bytes())?;
+        let f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(|e| Error::io(path, e))?;
         Ok(CsvLog {
             path: path.into(),
-            file,
+            file: std::io::BufWriter::new(f),
             columns: header.len(),
         })
     }
@@ -172,6 +181,8 @@ impl CsvLog {
     /// flushed before every checkpoint): it is dropped and returned. Any other row with the wrong
     /// number of columns or an unreadable step is refused, naming the file and line.
     pub fn resume(path: &Path, header: &[&str], max_step: u64) -> Result<(Self, Option<String>)> {
+        // A FIFO would block the read; a symlink would be replaced by the write.
+        crate::io::atomic::check_regular_target(path)?;
         let text = match std::fs::read_to_string(path) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
@@ -212,17 +223,7 @@ impl CsvLog {
                 kept.push('\n');
             }
         }
-        crate::io::write_atomic(path, kept.as_bytes())?;
-        let f = std::fs::OpenOptions::new()
-            .append(true)
-            .open(path)
-            .map_err(|e| Error::io(path, e))?;
-        let log = CsvLog {
-            path: path.into(),
-            file: std::io::BufWriter::new(f),
-            columns: header.len(),
-        };
-        Ok((log, torn))
+        Ok((Self::continue_with(path, header, kept)?, torn))
     }
 
     /// Append one row.

@@ -260,6 +260,7 @@ fn snapshot_path(out: &Path, cfg: &TrainConfig, step: u64) -> Option<PathBuf> {
 /// until it execs.
 fn lock_run_dir(out: &Path) -> Result<(std::fs::File, Option<String>)> {
     let path = out.join(".lock");
+    crate::io::atomic::check_regular_target(&path)?;
     let mut file = std::fs::OpenOptions::new()
         .read(true)
         .write(true)

@@ -146,6 +146,7 @@ impl EventWriter {
         }
         let t = now();
         let path = dir.join(format!("events.out.tfevents.{}.flyonic", t as u64));
+        crate::io::atomic::check_regular_target(&path)?;
         let file = File::create(&path).map_err(|e| Error::io(&path, e))?;
         let mut w = EventWriter { path, file };
         w.write(&event(t, 0, Some("brain.Event:2"), &[]))?;

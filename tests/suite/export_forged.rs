@@ -323,8 +323,7 @@ name = "a"
     cfg.train.total_steps = 64;
     let resume = TrainOptions { resume: true, ..opts };
     let e = train(&cfg, &resume, &mut Silent)
-        .err()
-        .expect("a forged phase name must be refused")
+        .expect_err("a forged phase name must be refused")
         .to_string();
     assert!(e.contains("curriculum.name") && e.contains("\"a\""), "{e}");
     assert_eq!(std::fs::read(run.join("train.csv")).unwrap(), before);

@@ -24,6 +24,7 @@ mod export_onnx;
 mod integrators;
 mod no_spec_citations;
 mod number_format;
+mod output_paths;
 mod paper_reproduction;
 mod params_toml;
 mod parity_docs;
