@@ -92,6 +92,7 @@ fn check_c_out(out: &Path) -> flyonic::Result<()> {
                 c::SOURCE
             ),
         )),
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::io(out, e)),
         Err(_) if file_like => Err(Error::invalid(
             "--out",
             out.display(),
