@@ -24,10 +24,12 @@
 //! single changed byte changes the hash. Checkpoints written before the key existed load without
 //! the check.
 //!
-//! On load every tensor must hold finite numbers (weights, ADAM moments, observation statistics,
-//! the rollout, the current observations) and ADAM's scalars must be in range; the error names the
-//! file and the tensor. Sizes declared by the embedded config are checked against the file before
-//! a network is built, so a damaged config cannot make `eval` or `fly` allocate a huge network.
+//! On load `env_kind` must be one of [`crate::env::choice::ENV_KINDS`] (an allow-list: the kind
+//! is written into exported C, ONNX and flight files), every tensor must hold finite numbers
+//! (weights, ADAM moments, observation statistics, the rollout, the current observations) and
+//! ADAM's scalars must be in range; the error names the file and the tensor. Sizes declared by the
+//! embedded config are checked against the file before a network is built, so a damaged config
+//! cannot make `eval` or `fly` allocate a huge network.
 //!
 //! Files are written atomically ([`crate::io::write_atomic`]), so a crash or Ctrl-C never leaves a
 //! half-written checkpoint.

@@ -4,6 +4,7 @@
 
 use crate::checkpoint::format::*;
 use crate::config::{PolicyConfig, TrainConfig};
+use crate::env::choice::{env_kinds_allowed, ENV_KINDS};
 use crate::policy::{ActorCritic, Adam, Policy, RunningMeanStd, TensorInfo};
 use crate::{Error, Result};
 use safetensors::{Dtype, SafeTensors};
@@ -120,6 +121,13 @@ impl Checkpoint {
                 "checkpoint format {} v{} is not supported (this build reads {FORMAT} v{VERSION})",
                 meta.format, meta.version
             )));
+        }
+        if !ENV_KINDS.contains(&meta.env_kind.as_str()) {
+            return Err(Error::invalid(
+                format!("env_kind (checkpoint metadata of {})", path.display()),
+                format!("{:?}", meta.env_kind),
+                env_kinds_allowed(),
+            ));
         }
         let config = TrainConfig::from_toml_str(&meta.config_toml, path)
             .map_err(|e| parse(format!("the embedded training config is invalid: {e}")))?;

@@ -14,7 +14,7 @@ use crate::env::flight::{Trajectory, TrajectoryPoint};
 use crate::env::kind::EnvKind;
 use crate::plot::line::{LineChart, Series, COLORS};
 use crate::plot::{escape, nice_ticks, tick_labels};
-use crate::{Error, Result};
+use crate::Result;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -387,10 +387,10 @@ fn legend(s: &mut String, y: f64) {
 }
 
 /// Write `trajectory.csv`, `trajectory.json`, `trajectory.svg` (path and speed),
-/// `attitude.svg` and `actions.svg` (rotor commands) into `dir` (created if needed); returns
+/// `attitude.svg` and `actions.svg` (rotor commands) into `dir` (created if needed; the files
+/// written atomically, none if one exists as something other than a regular file); returns
 /// the paths.
 pub fn write_flight_files(traj: &Trajectory, dir: &Path) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let files = [
         ("trajectory.csv", traj.to_csv()),
         ("trajectory.json", traj.to_json()?),
@@ -398,12 +398,13 @@ pub fn write_flight_files(traj: &Trajectory, dir: &Path) -> Result<Vec<PathBuf>>
         ("attitude.svg", attitude_svg(traj)),
         ("actions.svg", actions_svg(traj)),
     ];
-    let mut paths = Vec::with_capacity(files.len());
-    for (name, text) in files {
-        let f = dir.join(name);
-        crate::io::write_atomic(&f, text.as_bytes())?;
-        paths.push(f);
-    }
+    let paths: Vec<PathBuf> = files.iter().map(|(name, _)| dir.join(name)).collect();
+    let writes: Vec<(&Path, &[u8])> = paths
+        .iter()
+        .zip(&files)
+        .map(|(p, (_, text))| (p.as_path(), text.as_bytes()))
+        .collect();
+    crate::io::write_all_atomic(&writes)?;
     Ok(paths)
 }
 

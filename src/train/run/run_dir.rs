@@ -73,6 +73,7 @@ pub(super) fn resumable_checkpoint(out: &Path) -> Result<(Checkpoint, Option<Str
 /// until it execs.
 pub(super) fn lock_run_dir(out: &Path) -> Result<(std::fs::File, Option<String>)> {
     let path = out.join(".lock");
+    crate::io::atomic::check_regular_target(&path)?;
     let mut file = std::fs::OpenOptions::new()
         .read(true)
         .write(true)
