@@ -44,6 +44,34 @@ pub struct EvalMetrics {
 }
 
 impl EvalMetrics {
+    /// The metrics as numbers in the order of `eval.csv`'s columns after `step` and
+    /// `transitions`: episodes, success rate, average velocity, average and best completion time,
+    /// mean return, mean length.
+    pub fn to_array(&self) -> [f64; 7] {
+        [
+            self.episodes as f64,
+            self.success_rate,
+            self.avg_velocity,
+            self.avg_completion_time,
+            self.best_completion_time,
+            self.mean_return,
+            self.mean_length,
+        ]
+    }
+
+    /// The inverse of [`EvalMetrics::to_array`].
+    pub fn from_array(a: &[f64; 7]) -> Self {
+        EvalMetrics {
+            episodes: a[0] as usize,
+            success_rate: a[1],
+            avg_velocity: a[2],
+            avg_completion_time: a[3],
+            best_completion_time: a[4],
+            mean_return: a[5],
+            mean_length: a[6],
+        }
+    }
+
     /// Metrics of the given episodes (in a fixed order).
     pub fn from_episodes(eps: &[EpisodeSummary]) -> Self {
         let k = eps.len();

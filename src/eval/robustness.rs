@@ -246,7 +246,7 @@ pub fn to_csv(parameter: Swept, rows: &[SweepRow]) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -300,8 +300,8 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_csv_holds_every_value() {
+    /// Two rows of a mass sweep: every flight succeeds at 0.8, none at 1.2.
+    pub(crate) fn two_mass_rows() -> [SweepRow; 2] {
         let m = |rate: f64, t: f64| EvalMetrics {
             episodes: 10,
             success_rate: rate,
@@ -311,7 +311,7 @@ mod tests {
             mean_return: 1.0,
             mean_length: 100.0,
         };
-        let rows = [
+        [
             SweepRow {
                 value: 0.8,
                 metrics: m(1.0, 2.0),
@@ -320,7 +320,12 @@ mod tests {
                 value: 1.2,
                 metrics: m(0.0, f64::NAN),
             },
-        ];
+        ]
+    }
+
+    #[test]
+    fn the_csv_holds_every_value() {
+        let rows = two_mass_rows();
         let csv = to_csv(Swept::Scale("mass"), &rows);
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines[1], "mass,0.8,10,1,2,2,2,1");

@@ -56,25 +56,7 @@ mod tests {
 
     #[test]
     fn three_charts_stacked_with_the_parameter_named() {
-        let m = |rate: f64, t: f64| EvalMetrics {
-            episodes: 10,
-            success_rate: rate,
-            avg_velocity: 4.0 / t,
-            avg_completion_time: t,
-            best_completion_time: t,
-            mean_return: 1.0,
-            mean_length: 100.0,
-        };
-        let rows = [
-            SweepRow {
-                value: 0.8,
-                metrics: m(1.0, 2.0),
-            },
-            SweepRow {
-                value: 1.2,
-                metrics: m(0.0, f64::NAN),
-            },
-        ];
+        let rows = crate::eval::robustness::tests::two_mass_rows();
         let svg = sweep_svg(Swept::Scale("mass"), &rows);
         assert_eq!(svg.matches("<svg").count(), 4);
         assert!(svg.contains("<svg y=\"800\" ") && svg.contains("mass scale"));

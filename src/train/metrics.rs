@@ -133,16 +133,7 @@ pub fn train_row(
 /// One row of `eval.csv`.
 pub fn eval_row(step: u64, transitions: u64, m: &EvalMetrics) -> Vec<String> {
     let mut v = vec![step.to_string(), transitions.to_string(), m.episodes.to_string()];
-    for x in [
-        m.success_rate,
-        m.avg_velocity,
-        m.avg_completion_time,
-        m.best_completion_time,
-        m.mean_return,
-        m.mean_length,
-    ] {
-        v.push(fmt_num(x));
-    }
+    v.extend(m.to_array()[1..].iter().map(|&x| fmt_num(x)));
     v
 }
 

@@ -108,9 +108,15 @@ fn os(p: &Path) -> &OsStr {
     p.as_os_str()
 }
 
-#[test]
-fn onnx_export_refuses_a_device_a_symlink_and_a_fifo() {
-    let (code, err) = flyonic(&["export", POLICY, "--format", "onnx", "--out", "/dev/full"]);
+/// `flyonic ARGS… --out P` for P = `/dev/full`, a symlink and a FIFO (named `<kind>.<ext>` in a
+/// scratch folder `name`): each is refused, naming P, and stays what it was.
+fn refuses_a_device_a_symlink_and_a_fifo(name: &str, ext: &str, args: &[&str]) {
+    let with_out = |out: &OsStr| {
+        let mut a: Vec<&OsStr> = args.iter().map(OsStr::new).collect();
+        a.extend([OsStr::new("--out"), out]);
+        flyonic(&a)
+    };
+    let (code, err) = with_out("/dev/full".as_ref());
     assert!(
         code.is_some_and(|c| c != 0) && err.contains("/dev/full"),
         "{code:?}: {err}"
@@ -119,20 +125,18 @@ fn onnx_export_refuses_a_device_a_symlink_and_a_fifo() {
         .unwrap()
         .file_type()
         .is_char_device());
-    let d = scratch("onnx");
+    let d = scratch(name);
     for kind in [Special::Symlink, Special::Fifo] {
-        let out = d.join(format!("{kind:?}.onnx"));
+        let out = d.join(format!("{kind:?}.{ext}"));
         make(&out, kind);
-        let (code, err) = flyonic(&[
-            os(Path::new("export")),
-            os(Path::new(POLICY)),
-            "--format".as_ref(),
-            "onnx".as_ref(),
-            "--out".as_ref(),
-            os(&out),
-        ]);
+        let (code, err) = with_out(os(&out));
         assert_refused(code, &err, &out, kind);
     }
+}
+
+#[test]
+fn onnx_export_refuses_a_device_a_symlink_and_a_fifo() {
+    refuses_a_device_a_symlink_and_a_fifo("onnx", "onnx", &["export", POLICY, "--format", "onnx"]);
 }
 
 #[test]
@@ -244,27 +248,7 @@ fn fly_refuses_special_trajectory_splits_and_page_files() {
 
 #[test]
 fn view_refuses_a_device_a_symlink_and_a_fifo() {
-    let (code, err) = flyonic(&["view", FLIGHT, "--out", "/dev/full"]);
-    assert!(
-        code.is_some_and(|c| c != 0) && err.contains("/dev/full"),
-        "{code:?}: {err}"
-    );
-    assert!(std::fs::metadata("/dev/full")
-        .unwrap()
-        .file_type()
-        .is_char_device());
-    let d = scratch("view");
-    for kind in [Special::Symlink, Special::Fifo] {
-        let out = d.join(format!("{kind:?}.html"));
-        make(&out, kind);
-        let (code, err) = flyonic(&[
-            os(Path::new("view")),
-            os(Path::new(FLIGHT)),
-            "--out".as_ref(),
-            os(&out),
-        ]);
-        assert_refused(code, &err, &out, kind);
-    }
+    refuses_a_device_a_symlink_and_a_fifo("view", "html", &["view", FLIGHT]);
 }
 
 #[test]

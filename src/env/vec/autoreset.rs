@@ -56,6 +56,25 @@ pub(crate) struct Out<'a> {
     pub finished: &'a mut Vec<EpisodeSummary>,
 }
 
+impl<'a> Out<'a> {
+    /// The buffers of one step (fields in order).
+    pub fn new(
+        obs: &'a mut [f64],
+        rewards: &'a mut [f64],
+        dones: &'a mut [bool],
+        truncated: &'a mut [bool],
+        finished: &'a mut Vec<EpisodeSummary>,
+    ) -> Self {
+        Out {
+            obs,
+            rewards,
+            dones,
+            truncated,
+            finished,
+        }
+    }
+}
+
 /// Step every member with its row of `actions` (`action_dim` per env) and auto-reset the ended
 /// ones (module docs). A member owing a next-step reset resets instead of stepping and reports
 /// reward 0, not done. Allocates nothing beyond the summaries pushed to `out.finished`.

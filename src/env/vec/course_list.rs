@@ -157,13 +157,7 @@ impl VecEnvironment for CourseVecEnv {
             courses: &self.courses,
             n: self.envs.len(),
         };
-        let out = Out {
-            obs,
-            rewards,
-            dones,
-            truncated,
-            finished: &mut self.finished,
-        };
+        let out = Out::new(obs, rewards, dones, truncated, &mut self.finished);
         let dims = (self.obs_dim, self.action_dim);
         step_all(&mut self.envs, &shared, AutoReset::SameStep, actions, dims, out);
     }

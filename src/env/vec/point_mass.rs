@@ -322,13 +322,7 @@ impl VecEnvironment for PointMassVec {
             courses: &self.courses,
             n: self.envs.len(),
         };
-        let out = Out {
-            obs,
-            rewards,
-            dones,
-            truncated,
-            finished: &mut self.finished,
-        };
+        let out = Out::new(obs, rewards, dones, truncated, &mut self.finished);
         let dims = (self.cfg.obs_dim(), self.cfg.dim);
         step_all(&mut self.envs, &shared, AutoReset::SameStep, actions, dims, out);
     }

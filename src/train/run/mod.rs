@@ -237,10 +237,11 @@ pub fn train(
         steps: step,
         updates: run.learner.updates,
         stopped,
-        last_eval: run
-            .state
-            .last_eval_step
-            .zip(run.state.last_eval.map(|a| metrics_from_array(&a.map(|n| n.0)))),
+        last_eval: run.state.last_eval_step.zip(
+            run.state
+                .last_eval
+                .map(|a| EvalMetrics::from_array(&a.map(|n| n.0))),
+        ),
         checkpoint: run.checkpoint_path(),
         wall,
         steps_this_run,

@@ -56,30 +56,6 @@ impl RunState {
     }
 }
 
-pub(super) fn metrics_to_array(m: &EvalMetrics) -> [f64; 7] {
-    [
-        m.episodes as f64,
-        m.success_rate,
-        m.avg_velocity,
-        m.avg_completion_time,
-        m.best_completion_time,
-        m.mean_return,
-        m.mean_length,
-    ]
-}
-
-pub(super) fn metrics_from_array(a: &[f64; 7]) -> EvalMetrics {
-    EvalMetrics {
-        episodes: a[0] as usize,
-        success_rate: a[1],
-        avg_velocity: a[2],
-        avg_completion_time: a[3],
-        best_completion_time: a[4],
-        mean_return: a[5],
-        mean_length: a[6],
-    }
-}
-
 pub(super) struct Run<'a> {
     /// The run's config as given; `learner.cfg` is the current phase's ([`TrainConfig::phase_config`]).
     pub(super) cfg: TrainConfig,
@@ -232,7 +208,7 @@ impl Run<'_> {
         self.tensorboard.row("eval", &self.eval_header, &row)?;
         self.observer.on_csv_row("eval.csv", &row);
         self.state.last_eval_step = Some(step);
-        self.state.last_eval = Some(metrics_to_array(&m).map(Num));
+        self.state.last_eval = Some(m.to_array().map(Num));
         let (rule, due) = (self.rule(), self.eval_due(step));
         if let Some(c) = self.state.curriculum.as_mut().filter(|_| due) {
             c.record_eval(rule, m.success_rate);
