@@ -1,10 +1,13 @@
 //! flyonic-rs: a native Rust port of the Flyonic drone simulator (TUM), the environments of
 //! *"Time-optimal Flying a VTOL Drone"* and PPO training for them.
 //!
-//! Layout, in reading order: [`params`] (typed parameter sets) → [`model`] (force/torque models)
-//! → [`integrate`] (rigid-body integrators) → [`path`] (waypoints and progress) → [`cases`]
-//! (the JSON case format and replay) → `julia` (the jlrs parity bridge, feature `julia`) →
-//! [`env`](mod@env) (RL environments) → [`policy`] / [`trainer`] (PPO) → `cli` (the `flyonic` binary).
+//! The folders are layers, each using only the ones below it (docs/architecture.md): [`io`]
+//! (atomic writes, numbers as text) → [`sim`] (parameters, models, integrators, paths) →
+//! [`env`](mod@env) (the RL environments and their vector form) → [`policy`] (networks, acting,
+//! RNG streams) → [`config`] (the training config and its run plan) → [`checkpoint`] (format and
+//! reader) → [`control`] (the PID baseline), [`plan`] (the point-mass reference) → [`eval`] (the
+//! evaluation protocol) → [`train`] (PPO and the run loop) → [`parity`] (the case format and the
+//! jlrs bridge) → [`plot`], [`view`], [`export`] → `cli` (the `flyonic` binary).
 //!
 //! Frames and names: `_w` = world frame W (z up), `_b` = body frame B. `x_w` position in W,
 //! `v_b` velocity in B, `r_w` rotation matrix whose columns are the body axes in W
