@@ -31,6 +31,18 @@ pub enum Error {
         /// What the parser said.
         message: String,
     },
+    /// Memory for a size the caller chose could not be had (e.g. `num_envs = 1048576` vector
+    /// envs in a process limited to 4 GiB): refused before anything of that size is built, where
+    /// the allocation would otherwise abort the process.
+    #[error("invalid {field} = {value}: needs about {bytes} bytes of memory, which cannot be allocated here (ask for less)")]
+    OutOfMemory {
+        /// The argument that sets the size, e.g. `num_envs`.
+        field: String,
+        /// Its value.
+        value: String,
+        /// About how many bytes it needs.
+        bytes: u64,
+    },
     /// Anything else, with a message written for the user.
     #[error("{0}")]
     Other(String),
@@ -59,6 +71,50 @@ impl Error {
             path: path.into(),
             source,
         }
+    }
+}
+
+/// Make sure that about `bytes` bytes can be allocated now, before building something of that
+/// size out of many allocations (each of which would abort the process if it failed): the bytes
+/// are reserved in one piece and given back at once. Untouched, the reservation costs no memory.
+/// The error is an [`Error::OutOfMemory`] naming `field = value`, the argument that set the size.
+pub fn ensure_memory(bytes: u64, field: &str, value: impl std::fmt::Display) -> Result<()> {
+    let refuse = || Error::OutOfMemory {
+        field: field.into(),
+        value: value.to_string(),
+        bytes,
+    };
+    let len = usize::try_from(bytes).map_err(|_| refuse())?;
+    let mut probe = Vec::<u8>::new();
+    probe.try_reserve_exact(len).map_err(|_| refuse())?;
+    // Keep the optimiser from removing the reservation as unused.
+    std::hint::black_box(&mut probe);
+    Ok(())
+}
+
+/// `vec![fill; len]`, or an [`Error::OutOfMemory`] naming `field = value` (the argument that set
+/// `len`) where the memory cannot be had, instead of aborting the process.
+pub fn try_vec<T: Clone>(len: usize, fill: T, field: &str, value: impl std::fmt::Display) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| Error::OutOfMemory {
+        field: field.into(),
+        value: value.to_string(),
+        bytes: (len as u64).saturating_mul(std::mem::size_of::<T>() as u64),
+    })?;
+    v.resize(len, fill);
+    Ok(v)
+}
+
+/// Check that every entry of the row-major `(rows, cols)` array `x` is finite; the error names
+/// the first one that is not as `what[row, col]`.
+pub fn ensure_all_finite(what: &str, x: &[f64], cols: usize) -> Result<()> {
+    match x.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(Error::invalid(
+            format!("{what}[{}, {}]", i / cols.max(1), i % cols.max(1)),
+            x[i],
+            "must be finite",
+        )),
     }
 }
 

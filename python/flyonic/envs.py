@@ -32,14 +32,14 @@ def config_argument(config: Any) -> tuple[Any, str]:
     """``config`` for the native layer and the name errors give it.
 
     ``None``, a dict, a TOML text, or a path (``os.PathLike``, or a one-line string without ``=``)
-    of a TOML file with the keys of the ``[env]`` table (a whole run config is read too).
+    of a TOML file with the keys of the ``[env]`` table (a whole run config is read too). A file is
+    read as the CLI reads one: a regular file of at most 4 MiB, else ``OSError``.
     """
     if config is None or isinstance(config, dict):
         return config, "config"
     if isinstance(config, os.PathLike) or (isinstance(config, str) and config and "\n" not in config and "=" not in config):
         path = os.fspath(config)
-        with open(path, encoding="utf-8") as f:
-            return f.read(), path
+        return _native.read_config_text(path), path
     if isinstance(config, str):
         return config, "config"
     raise ValueError(

@@ -4,6 +4,7 @@
 use crate::errors::to_py;
 use flyonic::env::dynamics::Scales;
 use flyonic::env::{env_rng, make_env, EndReason, EnvConfig, Environment, StepInfo};
+use flyonic::trainer::TrainConfig;
 use flyonic::Error;
 use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray2, PyUntypedArray};
@@ -13,50 +14,61 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use rand_chacha::ChaCha8Rng;
 use std::sync::Mutex;
 
-/// A Python value of a config as TOML (`field` names it in errors). Numpy scalars and arrays go
-/// through `tolist()`.
-fn to_toml(v: &Bound<'_, PyAny>, field: &str) -> PyResult<toml::Value> {
+/// The most levels of dicts, lists and `tolist()` results a config from Python may nest. Real
+/// configs nest 3 or 4 (TOML text itself is refused by the parser past about 80), and a dict or
+/// list that contains itself, or an object whose `tolist()` returns itself, reaches this limit
+/// instead of recursing until the stack overflows.
+const MAX_DEPTH: usize = 32;
+
+/// A Python value of a config as TOML (`field` names it in errors; `depth` is how many dicts and
+/// lists enclose it). Numpy scalars and arrays go through `tolist()`. `None` is `Ok(None)`: a
+/// dict entry holding it is left out (TOML has no null; an absent key takes its default).
+pub(crate) fn to_toml(v: &Bound<'_, PyAny>, field: &str, depth: usize) -> PyResult<Option<toml::Value>> {
     use toml::Value as T;
+    if v.is_none() {
+        return Ok(None);
+    }
     if let Ok(b) = v.cast::<PyBool>() {
-        return Ok(T::Boolean(b.is_true()));
+        return Ok(Some(T::Boolean(b.is_true())));
     }
     if v.is_instance_of::<PyInt>() {
         let i: i64 = v
             .extract()
             .map_err(|_| to_py(Error::invalid(field, v.to_string(), "must fit a 64-bit integer")))?;
-        return Ok(T::Integer(i));
+        return Ok(Some(T::Integer(i)));
     }
     if let Ok(f) = v.cast::<PyFloat>() {
-        return Ok(T::Float(f.value()));
+        return Ok(Some(T::Float(f.value())));
     }
     if let Ok(s) = v.cast::<PyString>() {
-        return Ok(T::String(s.to_str()?.to_owned()));
+        return Ok(Some(T::String(s.to_str()?.to_owned())));
+    }
+    let is_list = v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>();
+    let has_tolist = v.hasattr(intern!(v.py(), "tolist"))?;
+    if depth >= MAX_DEPTH && (is_list || has_tolist || v.is_instance_of::<PyDict>()) {
+        return Err(to_py(Error::invalid(
+            if field.is_empty() { "config" } else { field },
+            format!("a {} nested deeper than {MAX_DEPTH} levels", v.get_type().name()?),
+            "configs nest at most that many levels of dicts and lists (does a dict or list contain itself?)",
+        )));
     }
     if let Ok(d) = v.cast::<PyDict>() {
-        let mut table = toml::Table::new();
-        for (k, x) in d.iter() {
-            let key: String = k
-                .extract()
-                .map_err(|_| to_py(Error::invalid(field, k.to_string(), "table keys must be strings")))?;
-            let sub = if field.is_empty() {
-                key.clone()
-            } else {
-                format!("{field}.{key}")
-            };
-            table.insert(key, to_toml(&x, &sub)?);
-        }
-        return Ok(T::Table(table));
+        return Ok(Some(T::Table(dict_table(d, field, depth)?)));
     }
-    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+    if is_list {
         let items = v
             .try_iter()?
             .enumerate()
-            .map(|(i, x)| to_toml(&x?, &format!("{field}[{i}]")))
+            .map(|(i, x)| {
+                let sub = format!("{field}[{i}]");
+                to_toml(&x?, &sub, depth + 1)?
+                    .ok_or_else(|| to_py(Error::invalid(sub, "None", "lists cannot hold None")))
+            })
             .collect::<PyResult<Vec<_>>>()?;
-        return Ok(T::Array(items));
+        return Ok(Some(T::Array(items)));
     }
-    if v.hasattr(intern!(v.py(), "tolist"))? {
-        return to_toml(&v.call_method0(intern!(v.py(), "tolist"))?, field);
+    if has_tolist {
+        return to_toml(&v.call_method0(intern!(v.py(), "tolist"))?, field, depth + 1);
     }
     Err(to_py(Error::invalid(
         field,
@@ -65,9 +77,31 @@ fn to_toml(v: &Bound<'_, PyAny>, field: &str) -> PyResult<toml::Value> {
     )))
 }
 
+/// A dict of a config as a TOML table (see [`to_toml`]; `None` entries left out): a whole config
+/// with `field = ""` and `depth = 0`.
+pub(crate) fn dict_table(d: &Bound<'_, PyDict>, field: &str, depth: usize) -> PyResult<toml::Table> {
+    let mut table = toml::Table::new();
+    for (k, x) in d.iter() {
+        let key: String = k
+            .extract()
+            .map_err(|_| to_py(Error::invalid(field, k.to_string(), "table keys must be strings")))?;
+        let sub = if field.is_empty() {
+            key.clone()
+        } else {
+            format!("{field}.{key}")
+        };
+        if let Some(value) = to_toml(&x, &sub, depth + 1)? {
+            table.insert(key, value);
+        }
+    }
+    Ok(table)
+}
+
 /// The env config of `kind` from `config`: `None` (the defaults), a TOML text (`origin` names it
-/// in errors) or a dict, with the keys of the `[env]` table (a whole run config, with an `[env]`
-/// table, is read too). A missing `env` key is `kind`; another one is an error.
+/// in errors) or a dict, with the keys of the `[env]` table; a whole run config (with an `[env]`
+/// table) gives the env `flyonic eval` flies its policy on (`TrainConfig::env_table_of`: `eval.env`
+/// and the last curriculum phase's overrides over `[env]`). A missing `env` key is `kind`; another
+/// one is an error.
 pub(crate) fn env_config(kind: &str, config: Option<&Bound<'_, PyAny>>, origin: &str) -> PyResult<EnvConfig> {
     let mut table = match config {
         None => toml::Table::new(),
@@ -78,15 +112,18 @@ pub(crate) fn env_config(kind: &str, config: Option<&Bound<'_, PyAny>>, origin: 
                     message: e.to_string(),
                 })
             })?,
-            Err(_) => match to_toml(c, "")? {
-                toml::Value::Table(t) => t,
-                _ => return Err(to_py(Error::invalid("config", c.to_string(), "must be a dict"))),
+            Err(_) => match c.cast::<PyDict>() {
+                Ok(d) => dict_table(d, "", 0)?,
+                Err(_) => return Err(to_py(Error::invalid("config", c.to_string(), "must be a dict"))),
             },
         },
     };
-    if let Some(toml::Value::Table(env)) = table.get("env") {
-        table = env.clone();
+    // A whole run config's `[env]` table may leave the kind out too.
+    if let Some(toml::Value::Table(env)) = table.get_mut("env") {
+        env.entry("env")
+            .or_insert_with(|| toml::Value::String(kind.into()));
     }
+    let mut table = TrainConfig::env_table_of(table, origin).map_err(to_py)?;
     match table.get("env") {
         None => {
             table.insert("env".into(), toml::Value::String(kind.into()));
@@ -439,8 +476,16 @@ impl NativeEnv {
     }
 }
 
+/// The text of the config file `path`, read as the CLI reads one (`flyonic::io::read_config_text`:
+/// a regular file of at most `flyonic::io::MAX_CONFIG_BYTES`, else an `OSError` saying so).
+#[pyfunction]
+fn read_config_text(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
+    py.detach(|| flyonic::io::read_config_text(&path)).map_err(to_py)
+}
+
 /// Add this file's classes and functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeEnv>()?;
+    m.add_function(wrap_pyfunction!(read_config_text, m)?)?;
     Ok(())
 }

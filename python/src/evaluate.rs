@@ -61,7 +61,7 @@ fn call_actor(py: Python<'_>, f: &Py<PyAny>, obs: &[f64], od: usize, actions: &m
         )));
     }
     let a = arr.as_slice()?;
-    check_finite("the policy callable's actions", a, na)?;
+    check_finite("policy callable's actions", a, na)?;
     actions.copy_from_slice(a);
     Ok(())
 }

@@ -32,8 +32,8 @@ fn load_error(e: flyonic::Error) -> PyErr {
     }
 }
 
-/// Check that `obs` is an `(n, obs_dim)` batch of finite numbers and return it as one row-major slice.
-pub fn check_obs<'a>(obs: &'a PyReadonlyArray2<'_, f64>, obs_dim: usize) -> PyResult<&'a [f64]> {
+/// Check that `obs` is an `(n, obs_dim)` batch and return it as one row-major slice.
+fn check_obs<'a>(obs: &'a PyReadonlyArray2<'_, f64>, obs_dim: usize) -> PyResult<&'a [f64]> {
     let shape = obs.shape();
     if shape[1] != obs_dim {
         return Err(PyValueError::new_err(format!(
@@ -41,24 +41,14 @@ pub fn check_obs<'a>(obs: &'a PyReadonlyArray2<'_, f64>, obs_dim: usize) -> PyRe
             shape[0], shape[1]
         )));
     }
-    let x = obs
-        .as_slice()
-        .map_err(|_| PyValueError::new_err("observations: pass a C-contiguous array"))?;
-    check_finite("observations", x, obs_dim)?;
-    Ok(x)
+    obs.as_slice()
+        .map_err(|_| PyValueError::new_err("observations: pass a C-contiguous array"))
 }
 
-/// A `ValueError` naming the first non-finite entry of the row-major `(n, cols)` array `x`.
+/// A `ValueError` naming the first non-finite entry of the row-major `(n, cols)` array `x`
+/// (`flyonic::error::ensure_all_finite`, the rule the C ABI applies too).
 pub fn check_finite(what: &str, x: &[f64], cols: usize) -> PyResult<()> {
-    match x.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(PyValueError::new_err(format!(
-            "{what}[{}, {}] = {}: must be finite",
-            i / cols,
-            i % cols,
-            x[i]
-        ))),
-    }
+    flyonic::error::ensure_all_finite(what, x, cols).map_err(to_py)
 }
 
 #[pymethods]
@@ -79,7 +69,8 @@ impl NativePolicy {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
     }
 
-    /// Actions for an `(n, obs_dim)` float64 batch: the mean if `deterministic`, else a sample.
+    /// Actions for an `(n, obs_dim)` float64 batch of finite numbers: the mean if
+    /// `deterministic`, else a sample. An output the memory cannot hold is a `MemoryError`.
     fn act<'py>(
         &mut self,
         py: Python<'py>,
@@ -89,8 +80,10 @@ impl NativePolicy {
         let policy = &mut self.loaded.policy;
         let (od, na) = (policy.obs_dim(), policy.action_dim());
         let x = check_obs(&obs, od)?;
+        policy.check_observations(x).map_err(to_py)?;
         let n = x.len() / od;
-        let mut actions = vec![0.0; n * na];
+        let mut actions =
+            flyonic::error::try_vec(n * na, 0.0, "observations", format!("{n} rows")).map_err(to_py)?;
         let rng = &mut self.rng;
         py.detach(|| {
             no_panic(|| {

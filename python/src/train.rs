@@ -8,6 +8,7 @@
 //! writes a checkpoint of exactly that state (resumable with `resume=True`) and returns, and then
 //! the exception is raised.
 
+use crate::env::dict_table;
 use crate::errors::to_py;
 use crate::evaluate::metrics_dict;
 use flyonic::trainer::metrics::{EVAL_HEADER, PHASE_COLUMNS, TRAIN_HEADER};
@@ -34,36 +35,13 @@ pub enum TomlSource {
     File(PathBuf),
 }
 
-/// Remove the `None` entries of dicts (TOML has no null: an absent key takes its default), so the
-/// dict of `flyonic.Policy.config` goes back in as it came out.
-fn drop_nulls(v: &mut serde_json::Value) {
-    match v {
-        serde_json::Value::Object(m) => {
-            m.retain(|_, x| !x.is_null());
-            m.values_mut().for_each(drop_nulls);
-        }
-        serde_json::Value::Array(a) => a.iter_mut().for_each(drop_nulls),
-        _ => {}
-    }
-}
-
-/// Read `obj` as a dict (converted through JSON; `None` entries dropped), TOML text (a string with `=` or a newline) or a
-/// path (any other string, or an `os.PathLike`); `what` names the argument in errors.
+/// Read `obj` as a dict (converted as env config dicts are, `crate::env::dict_table`: `None`
+/// entries dropped, so the dict of `flyonic.Policy.config` goes back in as it came out), TOML
+/// text (a string with `=` or a newline) or a path (any other string, or an `os.PathLike`);
+/// `what` names the argument in errors.
 pub fn toml_source(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<TomlSource> {
-    let py = obj.py();
-    if obj.cast::<PyDict>().is_ok() {
-        let json: String = py
-            .import("json")?
-            .call_method1("dumps", (obj,))
-            .map_err(|e| {
-                PyTypeError::new_err(format!("{what}: the dict holds a value TOML cannot hold: {e}"))
-            })?
-            .extract()?;
-        let mut value: serde_json::Value =
-            serde_json::from_str(&json).map_err(|e| PyValueError::new_err(format!("{what}: {e}")))?;
-        drop_nulls(&mut value);
-        let table: toml::Table = serde_json::from_value(value)
-            .map_err(|e| PyValueError::new_err(format!("{what}: the dict is not a TOML table: {e}")))?;
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let table = dict_table(d, "", 0)?;
         let text = toml::to_string(&table).map_err(|e| PyValueError::new_err(format!("{what}: {e}")))?;
         return Ok(TomlSource::Text {
             text,

@@ -18,8 +18,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::Mutex;
 
-/// The most envs one vector env holds (about 1–2 GB of env state): a larger count is refused
-/// before anything is allocated.
+/// The most envs one vector env holds (about 1–3 GB of env state): a larger count is refused
+/// before anything is allocated; a count the memory cannot hold is a `MemoryError`.
 const MAX_ENVS: usize = 1 << 20;
 /// The most waypoints over all envs of one vector env (a few GB of course buffers).
 const MAX_COURSE_POINTS: usize = 1 << 26;
@@ -63,6 +63,8 @@ pub struct NativeVecEnv {
     threads: usize,
     same_step: bool,
     step_info: bool,
+    /// Whether `reset` has been called: stepping before it is refused, as for the single env.
+    started: bool,
     check: ActionCheck,
     actions: Vec<f64>,
     dones: Vec<bool>,
@@ -148,18 +150,21 @@ impl NativeVecEnv {
             threads,
             same_step: mode == AutoReset::SameStep,
             step_info,
+            started: false,
             check,
-            actions: vec![0.0; n * ad],
-            dones: vec![false; n],
-            truncated: vec![false; n],
-            infos: vec![empty_info(); n],
-            final_obs: vec![0.0; n * od],
-            final_infos: vec![empty_info(); n],
-            obs: PyArray2::zeros(py, [n, od], false).unbind(),
-            rewards: PyArray1::zeros(py, n, false).unbind(),
-            terminated_out: PyArray1::from_vec(py, vec![false; n]).unbind(),
-            truncated_out: PyArray1::from_vec(py, vec![false; n]).unbind(),
-            all_true: PyArray1::from_vec(py, vec![true; n]).unbind(),
+            actions: buffer(n * ad, 0.0, n)?,
+            dones: buffer(n, false, n)?,
+            truncated: buffer(n, false, n)?,
+            infos: buffer(n, empty_info(), n)?,
+            final_obs: buffer(n * od, 0.0, n)?,
+            final_infos: buffer(n, empty_info(), n)?,
+            obs: PyArray1::from_vec(py, buffer(n * od, 0.0, n)?)
+                .reshape([n, od])?
+                .unbind(),
+            rewards: PyArray1::from_vec(py, buffer(n, 0.0, n)?).unbind(),
+            terminated_out: PyArray1::from_vec(py, buffer(n, false, n)?).unbind(),
+            truncated_out: PyArray1::from_vec(py, buffer(n, false, n)?).unbind(),
+            all_true: PyArray1::from_vec(py, buffer(n, true, n)?).unbind(),
         })
     }
 
@@ -205,12 +210,14 @@ impl NativeVecEnv {
             });
         }
         self.dones.fill(false);
+        self.started = true;
         let info = self.info(py)?;
         Ok((obs, info))
     }
 
     /// Step every env: `(obs, rewards, terminated, truncated, info)`, the first four the buffers
-    /// this object owns (overwritten by the next call). `actions` must have shape
+    /// this object owns (overwritten by the next call); before the first `reset` a `RuntimeError`,
+    /// as for the single env. `actions` must have shape
     /// (num_envs, action_dim), finite entries and (strict) lie in the action space.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
@@ -224,6 +231,9 @@ impl NativeVecEnv {
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyDict>,
     )> {
+        if !self.started {
+            return Err(to_py(flyonic::env::waypoint_env::not_reset_error()));
+        }
         let a = f64_array(actions, "actions")?;
         check_shape(&a, &[self.n, self.ad], "actions", self.check.names)?;
         copy_into(&a, &mut self.actions);
@@ -297,6 +307,12 @@ impl NativeVecEnv {
         }
         Ok(d)
     }
+}
+
+/// `vec![fill; len]` for a buffer of a vector env of `n` envs: a `MemoryError` naming `num_envs`
+/// where the memory cannot hold it.
+fn buffer<T: Clone>(len: usize, fill: T, n: usize) -> PyResult<Vec<T>> {
+    flyonic::error::try_vec(len, fill, "num_envs", n).map_err(to_py)
 }
 
 fn empty_info() -> StepInfo {

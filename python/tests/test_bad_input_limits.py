@@ -119,7 +119,7 @@ def test_a_config_path_that_is_no_regular_file_is_refused_quickly(path):
 
 def test_a_config_file_over_the_limit_is_refused(tmp_path):
     big = tmp_path / "big.toml"
-    big.write_text("# padding\n" * (5 << 20 // 10) + 'env = "vtol2d"\n')
+    big.write_text("# padding\n" * ((5 << 20) // 10) + 'env = "vtol2d"\n')
     with pytest.raises(OSError, match=r"larger than .*4194304 bytes"):
         flyonic.make("flyonic/Vtol2d-v0", config=str(big))
     with pytest.raises(OSError, match=r"larger than .*4194304 bytes"):

@@ -699,9 +699,10 @@ impl EnvConfig {
         Ok(cfg)
     }
 
-    /// Read and validate a TOML file (see [`EnvConfig::from_toml_str`]).
+    /// Read and validate a TOML file (see [`EnvConfig::from_toml_str`]; at most
+    /// [`crate::io::MAX_CONFIG_BYTES`], a regular file).
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_config_text(path)?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 

@@ -320,9 +320,23 @@ pub struct VecEnv<V: Vehicle> {
 }
 
 impl<V: Vehicle> VecEnv<V> {
+    /// About how many bytes `n_envs` envs of `proto` take: the envs with their heap, the
+    /// per-thread step buffers and the finished-episode list.
+    fn bytes_for(proto: &WaypointEnv<V>, n_envs: usize) -> u64 {
+        let per_env = std::mem::size_of::<Slot<V>>()
+            + proto.heap_bytes()
+            + V::OBS_DIM * std::mem::size_of::<f64>()
+            + std::mem::size_of::<EpisodeSummary>()
+            + (V::OBS_DIM + V::ACTION_DIM + 1) * std::mem::size_of::<f64>()
+            + 2;
+        (n_envs as u64).saturating_mul(per_env as u64)
+    }
+
     /// `n_envs` environments of `cfg`, env i seeded with stream i of `seed`, stepped on exactly
     /// `threads` threads (≥ 1, at most `n_envs`). Every env is reset once here (which also
-    /// checks that the config yields a valid course).
+    /// checks that the config yields a valid course). Memory for them all is made sure of first
+    /// ([`crate::error::ensure_memory`]): too many envs for this process is an
+    /// [`Error::OutOfMemory`] naming `num_envs`, not an abort.
     pub fn new(cfg: &EnvConfig, n_envs: usize, seed: u64, threads: usize) -> Result<Self> {
         if n_envs == 0 {
             return Err(Error::invalid("n_envs", n_envs, "must be >= 1"));
@@ -335,13 +349,22 @@ impl<V: Vehicle> VecEnv<V> {
             ));
         }
         let proto = WaypointEnv::<V>::new(cfg)?;
-        let mut slots = Vec::with_capacity(n_envs);
-        for i in 0..n_envs {
-            let mut slot = Slot::new(proto.clone(), env_rng(seed, i));
-            slot.env.reset_from(&mut slot.rng)?;
-            // Start again from the beginning of the stream so that reset_all draws the first course.
-            slot.rng = env_rng(seed, i);
-            slots.push(slot);
+        crate::error::ensure_memory(Self::bytes_for(&proto, n_envs), "num_envs", n_envs)?;
+        let len = |t: usize| n_envs / threads + usize::from(t < n_envs % threads);
+        // The envs of each thread, built in index order straight into that thread's list.
+        let mut chunks = Vec::with_capacity(threads);
+        let mut i = 0;
+        for t in 0..threads {
+            let mut slots = Vec::with_capacity(len(t));
+            for _ in 0..len(t) {
+                let mut slot = Slot::new(proto.clone(), env_rng(seed, i));
+                slot.env.reset_from(&mut slot.rng)?;
+                // Start again from the beginning of the stream so that reset_all draws the first course.
+                slot.rng = env_rng(seed, i);
+                slots.push(slot);
+                i += 1;
+            }
+            chunks.push(slots);
         }
         let shared = Arc::new(Shared {
             epoch: AtomicU64::new(0),
@@ -351,10 +374,9 @@ impl<V: Vehicle> VecEnv<V> {
             waiter: Mutex::new(None),
             stop: AtomicBool::new(false),
         });
-        let len = |t: usize| n_envs / threads + usize::from(t < n_envs % threads);
-        let mut rest = slots.into_iter();
+        let mut rest = chunks.into_iter();
         let local = Envs {
-            slots: rest.by_ref().take(len(0)).collect(),
+            slots: rest.next().unwrap_or_default(),
             autoreset: AutoReset::SameStep,
         };
         let mut start = len(0);
@@ -364,7 +386,7 @@ impl<V: Vehicle> VecEnv<V> {
         let started = Arc::new(std::sync::Barrier::new(threads));
         for t in 1..threads {
             let envs = Envs {
-                slots: rest.by_ref().take(len(t)).collect(),
+                slots: rest.next().unwrap_or_default(),
                 autoreset: AutoReset::SameStep,
             };
             let k = envs.slots.len();
@@ -716,6 +738,23 @@ pub fn count_reasons(summaries: &[EpisodeSummary]) -> Vec<(EndReason, usize)> {
 mod tests {
     use super::*;
     use crate::env::{Environment, Quadrotor, Quadrotor3d};
+
+    #[test]
+    fn more_envs_than_memory_is_an_error_naming_num_envs_not_an_abort() {
+        let cfg = EnvConfig::default_for(crate::env::EnvKind::Quadrotor3d);
+        let n = 1usize << 50;
+        match VecEnv::<Quadrotor>::new(&cfg, n, 0, 1) {
+            Err(e @ Error::OutOfMemory { .. }) => {
+                assert!(
+                    e.to_string()
+                        .starts_with(&format!("invalid num_envs = {n}: needs about")),
+                    "{e}"
+                )
+            }
+            Err(e) => panic!("another error: {e}"),
+            Ok(_) => panic!("2^50 envs were built"),
+        }
+    }
 
     /// Near-hover thrust that differs per env and step, so that episodes end at different steps.
     fn action(i: usize, t: usize) -> [f64; 4] {

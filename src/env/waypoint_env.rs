@@ -171,6 +171,11 @@ pub struct WaypointEnv<V: Vehicle> {
     reference: Option<(f64, Vec<LapState>)>,
 }
 
+/// The error of stepping an env (or a vector env, in the bindings) before its first reset.
+pub fn not_reset_error() -> Error {
+    Error::Other("the environment has not been reset yet; call reset first".into())
+}
+
 /// Write the observation of state `s`: the vehicle's layout ([`Vehicle::observe`]), then, with
 /// `velocity_frame = "world"`, the velocity entries in the world frame
 /// ([`super::observation::write_world_velocity`]; config validation keeps it to the quadrotors).
@@ -347,6 +352,25 @@ impl<V: Vehicle> WaypointEnv<V> {
     /// The motor states (of the `[motor]` model's kind), when it is on.
     pub fn motor_state(&self) -> Option<[f64; 4]> {
         self.actuation.as_ref().and_then(|a| a.motor_state())
+    }
+
+    /// About how many bytes of heap a clone of this env holds beyond `size_of::<Self>()`: its
+    /// course (points, segments, lengths, flags, scratch: 160 bytes a point, generously), the
+    /// observation, the actuation model, the replayed lap of `reference_starts`, and 1 KiB for
+    /// the config's own and the allocator's share. For sizing a vector env before building it.
+    pub fn heap_bytes(&self) -> usize {
+        let points = self.cfg.num_waypoints + 2;
+        points * 160
+            + self.obs.capacity() * std::mem::size_of::<f64>()
+            + self
+                .actuation
+                .as_ref()
+                .map_or(0, |_| std::mem::size_of::<Actuation<V>>())
+            + self
+                .reference
+                .as_ref()
+                .map_or(0, |(_, lap)| lap.len() * std::mem::size_of::<LapState>())
+            + 1024
     }
 
     /// Draw (or take) the course, then the common reset.
@@ -639,9 +663,7 @@ impl<V: Vehicle> WaypointEnv<V> {
 
     fn status_error(&self) -> Error {
         match self.status {
-            Status::NotStarted => {
-                Error::Other("the environment has not been reset yet; call reset first".into())
-            }
+            Status::NotStarted => not_reset_error(),
             Status::Ended(r) => Error::Other(format!(
                 "the episode has ended ({r}) after {} steps; call reset to start a new one",
                 self.steps

@@ -172,6 +172,13 @@ impl Acting {
     }
 }
 
+/// Rows of one forward pass of [`Policy::act`]: a larger batch goes through in pieces of this many
+/// rows (the last piece up to twice as many), so that the buffers stay a few MB whatever the batch
+/// (a caller's million observations need no GB of workspace). Even, because the noise is drawn in
+/// pairs, and far above the 16 rows of the small-batch kernel: every row's action is the same bits
+/// as in one pass over the whole batch.
+pub const ACT_CHUNK: usize = 1024;
+
 /// A trained policy ready to fly: networks, observation statistics, squash and buffers.
 #[derive(Clone, Debug)]
 pub struct Policy {
@@ -207,7 +214,8 @@ impl Policy {
     }
 
     /// Actions for `n` observations (row-major); `deterministic` uses the mean `μ`, otherwise
-    /// the Gaussian is sampled with `rng` (the original evaluates stochastically).
+    /// the Gaussian is sampled with `rng` (the original evaluates stochastically). Batches of
+    /// more than `2 · ACT_CHUNK` rows go through in pieces of [`ACT_CHUNK`] rows.
     pub fn act<R: Rng + ?Sized>(
         &mut self,
         obs: &[f64],
@@ -216,16 +224,55 @@ impl Policy {
         rng: &mut R,
         actions: &mut [f64],
     ) {
-        self.acting.act(
-            &self.net,
-            self.obs_norm.as_ref(),
-            &self.squash,
-            obs,
-            n,
-            deterministic,
-            rng,
-            actions,
-        );
+        let (od, na) = (self.obs_dim(), self.action_dim());
+        let mut start = 0;
+        while start < n {
+            let rows = if n - start > 2 * ACT_CHUNK {
+                ACT_CHUNK
+            } else {
+                n - start
+            };
+            self.acting.act(
+                &self.net,
+                self.obs_norm.as_ref(),
+                &self.squash,
+                &obs[start * od..(start + rows) * od],
+                rows,
+                deterministic,
+                rng,
+                &mut actions[start * na..(start + rows) * na],
+            );
+            start += rows;
+        }
+    }
+
+    /// The lengths of the observation and action buffers of `n` rows for [`Policy::act`],
+    /// `n × obs_dim` and `n × action_dim`; `n = 0` and lengths no buffer can have (past
+    /// `isize::MAX` bytes) are errors naming `n`.
+    pub fn batch_lengths(&self, n: usize) -> Result<(usize, usize)> {
+        let (od, na) = (self.obs_dim(), self.action_dim());
+        if n == 0 {
+            return Err(Error::invalid(
+                "n",
+                0,
+                "must be >= 1 (the number of observations)",
+            ));
+        }
+        let max = isize::MAX as usize / std::mem::size_of::<f64>();
+        match (n.checked_mul(od), n.checked_mul(na)) {
+            (Some(o), Some(a)) if o <= max && a <= max => Ok((o, a)),
+            _ => Err(Error::invalid(
+                "n",
+                n,
+                format!("n × obs_dim ({od}) and n × action_dim ({na}) must be buffer lengths (at most {max} doubles)"),
+            )),
+        }
+    }
+
+    /// Check the observations of [`Policy::act`]: every entry finite (a NaN would give NaN
+    /// actions); the error names the first other one, `observations[row, col]`.
+    pub fn check_observations(&self, obs: &[f64]) -> Result<()> {
+        crate::error::ensure_all_finite("observations", obs, self.obs_dim())
     }
 }
 
@@ -293,5 +340,73 @@ mod tests {
         p.act(&obs, 2, false, &mut ChaCha8Rng::seed_from_u64(9), &mut c);
         assert_eq!(b, c);
         assert_ne!(a, b);
+    }
+
+    /// A policy of the shipped size (21 → 256 → 256 → 4, state-dependent log σ, tanh squash).
+    fn shipped_size_policy() -> Policy {
+        let spec = ActorCriticSpec {
+            obs_dim: 21,
+            action_dim: 3,
+            hidden: vec![256, 256],
+            activation: Activation::Tanh,
+            log_std: LogStdMode::StateDependent,
+            log_std_init: 0.0,
+            critic_extra: 0,
+        };
+        let net = ActorCritic::<f32>::new(&spec, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
+        let squash = ActionSquash::Tanh {
+            low: vec![0.0, -1.0, 0.5],
+            high: vec![1.0, 1.0, 2.0],
+        };
+        Policy::new(net, None, squash)
+    }
+
+    #[test]
+    fn a_large_batch_acts_in_pieces_with_the_bits_of_one_pass() {
+        let mut p = shipped_size_policy();
+        // Odd action count (3) and a batch that leaves a short remainder: the pieces must keep
+        // the noise pairs and the GEMM path of one pass over every row.
+        let n = 5 * ACT_CHUNK + 7;
+        let obs: Vec<f64> = (0..n * 21).map(|i| ((i as f64) * 0.013).sin()).collect();
+        for deterministic in [true, false] {
+            let mut pieces = vec![0.0; n * 3];
+            p.act(
+                &obs,
+                n,
+                deterministic,
+                &mut ChaCha8Rng::seed_from_u64(4),
+                &mut pieces,
+            );
+            let mut whole = vec![0.0; n * 3];
+            let mut one_pass = Acting::new(&p.net, n);
+            one_pass.act(
+                &p.net,
+                None,
+                &p.squash,
+                &obs,
+                n,
+                deterministic,
+                &mut ChaCha8Rng::seed_from_u64(4),
+                &mut whole,
+            );
+            assert!(pieces.iter().zip(&whole).all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+        // The buffers stay bounded by the piece size.
+        assert!(p.acting.ws.max_batch() <= 2 * ACT_CHUNK);
+    }
+
+    #[test]
+    fn batch_lengths_and_observations_are_checked() {
+        let p = shipped_size_policy();
+        assert_eq!(p.batch_lengths(5).unwrap(), (105, 15));
+        for n in [0, usize::MAX, usize::MAX / 21 + 1, isize::MAX as usize / 8] {
+            let e = p.batch_lengths(n).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("invalid n = {n}")), "{e}");
+        }
+        let mut obs = vec![0.0; 42];
+        p.check_observations(&obs).unwrap();
+        obs[21 + 4] = f64::NAN;
+        let e = p.check_observations(&obs).unwrap_err().to_string();
+        assert_eq!(e, "invalid observations[1, 4] = NaN: must be finite");
     }
 }

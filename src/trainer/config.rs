@@ -442,9 +442,10 @@ impl TrainConfig {
         Ok(cfg)
     }
 
-    /// Read, parse and validate a TOML file.
+    /// Read, parse and validate a TOML file (a regular file of at most
+    /// [`crate::io::MAX_CONFIG_BYTES`]).
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_config_text(path)?;
         Self::from_toml_str(&text, path)
     }
 

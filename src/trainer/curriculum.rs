@@ -287,6 +287,26 @@ impl TrainConfig {
         without_training_devices(overlay(&self.env, self.eval.env.as_ref()))
     }
 
+    /// The env `flyonic eval` and `flyonic fly` fly this run's final policy on: the last phase's
+    /// evaluation env ([`TrainConfig::eval_env_table`] of [`TrainConfig::phase_config`]), whose
+    /// config the final checkpoint carries.
+    pub fn flown_env_table(&self) -> toml::Table {
+        self.phase_config(self.phases().len().saturating_sub(1))
+            .eval_env_table()
+    }
+
+    /// The env table of a config given to a binding (Python, the C ABI): `table` itself when it
+    /// holds the keys of an `[env]` table, or for a whole run config (one with an `[env]` table,
+    /// parsed and validated as `flyonic train` does; `origin` names it in errors) its
+    /// [`TrainConfig::flown_env_table`], the env the CLI evaluates that run's policy on.
+    pub fn env_table_of(table: toml::Table, origin: &str) -> Result<toml::Table> {
+        if !matches!(table.get("env"), Some(toml::Value::Table(_))) {
+            return Ok(table);
+        }
+        let text = toml::to_string(&table).map_err(|e| Error::Other(format!("{origin}: {e}")))?;
+        Ok(TrainConfig::from_toml_str(&text, std::path::Path::new(origin))?.flown_env_table())
+    }
+
     /// The evaluation's environment, with errors named under `eval.env`.
     pub fn eval_env(&self) -> Result<EnvChoice> {
         EnvChoice::parse(&self.eval_env_table()).map_err(|e| {

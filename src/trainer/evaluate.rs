@@ -96,9 +96,10 @@ pub fn env_table_for_kind(trained: &toml::Table, kind: &str) -> toml::Table {
     t
 }
 
-/// Read an env TOML file (the keys of a config's `[env]` table, at the top level).
+/// Read an env TOML file (the keys of a config's `[env]` table, at the top level; a regular file
+/// of at most [`crate::io::MAX_CONFIG_BYTES`]).
 pub fn read_env_table(path: &Path) -> Result<toml::Table> {
-    let text = std::fs::read_to_string(path).map_err(|err| Error::io(path, err))?;
+    let text = crate::io::read_config_text(path)?;
     toml::from_str(&text).map_err(|err| Error::Parse {
         path: path.into(),
         message: err.to_string(),
