@@ -31,6 +31,7 @@ extern "C" {
 #define FLYONIC_ERR_PARSE (-4)   /* a config string or file could not be parsed */
 #define FLYONIC_ERR_OTHER (-5)   /* any other error (stepping an env not reset, or whose episode ended) */
 #define FLYONIC_ERR_PANIC (-6)   /* a bug in flyonic (caught); free the handle */
+#define FLYONIC_ERR_MEMORY (-7)  /* num_envs or n asks for more memory than this process can allocate */
 
 /* Indices of the array written by flyonic_env_info. */
 #define FLYONIC_INFO_T 0               /* simulated time [s] */
@@ -68,7 +69,8 @@ const char *flyonic_last_error_message(void);
 
 /* Create an environment from a TOML text with the keys of the [env] table (docs/environments.md);
  * `env = "quadrotor3d" | "vtol2d" | "office"` is required, e.g. "env = \"vtol2d\"\nr_tol = 0.3".
- * A whole run config (with an [env] table) is accepted too. Reset it before stepping. */
+ * A whole run config (with an [env] table) gives the env `flyonic eval` flies its policy on:
+ * [eval] env and the last [[curriculum.phase]]'s env over [env]. Reset it before stepping. */
 int flyonic_env_create(const char *config_toml, flyonic_env **out);
 int flyonic_env_free(flyonic_env *env);
 int flyonic_env_sizes(const flyonic_env *env, size_t *obs_dim, size_t *action_dim);
@@ -88,7 +90,8 @@ int flyonic_env_info(const flyonic_env *env, double *info, size_t len);
 /* ---- N environments with auto-reset -------------------------------------------------------- */
 
 /* num_envs in 1..=2^20 envs of config_toml, stepped on up to `threads` threads (at most one per
- * 64 envs; results do not depend on it). Env i draws from env_rng(seed, i), seed 0 until reset. */
+ * 64 envs; results do not depend on it). Env i draws from env_rng(seed, i), seed 0 until reset.
+ * More envs than this process can hold in memory is FLYONIC_ERR_MEMORY. */
 int flyonic_vec_env_create(const char *config_toml, size_t num_envs, size_t threads, flyonic_vec_env **out);
 int flyonic_vec_env_free(flyonic_vec_env *env);
 int flyonic_vec_env_sizes(const flyonic_vec_env *env, size_t *num_envs, size_t *obs_dim, size_t *action_dim);
@@ -113,8 +116,10 @@ int flyonic_policy_free(flyonic_policy *policy);
 int flyonic_policy_sizes(const flyonic_policy *policy, size_t *obs_dim, size_t *action_dim);
 /* Restart the action noise at stream 3 of seed. */
 int flyonic_policy_seed(flyonic_policy *policy, uint64_t seed);
-/* Actions for n observations (obs_len = n * obs_dim, actions_len = n * action_dim): the mean with
- * deterministic != 0 (as `flyonic eval --deterministic`), else a sample; squashed as in training. */
+/* Actions for n >= 1 observations (obs_len = n * obs_dim, actions_len = n * action_dim, lengths
+ * no buffer exceeds; every observation value finite, else FLYONIC_ERR_INVALID naming the first
+ * other one): the mean with deterministic != 0 (as `flyonic eval --deterministic`), else a sample;
+ * squashed as in training. Any n the buffers hold works: large batches go through in pieces. */
 int flyonic_policy_act(flyonic_policy *policy, const double *obs, size_t obs_len, size_t n, int deterministic,
                        double *actions, size_t actions_len);
 

@@ -4,6 +4,7 @@ use crate::{create, deref, deref_mut, free, guard, slice, slice_mut, text, Failu
 use flyonic::env::{
     env_rng, make_env, make_vec_env, EndReason, EnvConfig, EnvSpec, Environment, VecEnvironment,
 };
+use flyonic::trainer::TrainConfig;
 use flyonic::Error;
 use rand_chacha::ChaCha8Rng;
 use std::ffi::{c_char, c_int};
@@ -30,8 +31,9 @@ pub struct VecEnv {
     truncated: Vec<bool>,
 }
 
-/// The env config of a TOML text: the keys of an `[env]` table (a whole run config with such a
-/// table is read too); `env` names the environment.
+/// The env config of a TOML text: the keys of an `[env]` table (`env` names the environment), or
+/// a whole run config, which gives the env `flyonic eval` flies its policy on
+/// (`TrainConfig::env_table_of`: `eval.env` and the last curriculum phase's overrides over `[env]`).
 fn config(config_toml: *const c_char) -> Result<EnvConfig, Failure> {
     // SAFETY: the caller passes a NUL-terminated string or NULL (the header says so).
     let text = unsafe { text(config_toml, "config_toml") }?;
@@ -40,14 +42,9 @@ fn config(config_toml: *const c_char) -> Result<EnvConfig, Failure> {
         message,
     };
     let table: toml::Table = toml::from_str(text).map_err(|e| parse(e.to_string()))?;
-    let cfg = match table.get("env") {
-        Some(toml::Value::Table(env)) => {
-            let inner = toml::to_string(env).map_err(|e| parse(e.to_string()))?;
-            EnvConfig::from_toml_str(&inner, "config_toml [env]")?
-        }
-        _ => EnvConfig::from_toml_str(text, "config_toml")?,
-    };
-    Ok(cfg)
+    let table = TrainConfig::env_table_of(table, "config_toml")?;
+    let inner = toml::to_string(&table).map_err(|e| parse(e.to_string()))?;
+    Ok(EnvConfig::from_toml_str(&inner, "config_toml")?)
 }
 
 /// The seed behind a `const uint64_t*` (NULL: none).
@@ -251,7 +248,8 @@ pub unsafe extern "C" fn flyonic_env_info(env: *const Env, info: *mut f64, len: 
 }
 
 /// Create `num_envs` environments (1 ..= 2^20) of `config_toml`, stepped on up to `threads`
-/// threads (at most one per 64 envs; the results do not depend on it). Env i draws its courses
+/// threads (at most one per 64 envs; the results do not depend on it). More envs than this
+/// process can hold is [`crate::FLYONIC_ERR_MEMORY`]. Env i draws its courses
 /// from `env_rng(seed, i)`, seed 0 until [`flyonic_vec_env_reset`] is given one.
 ///
 /// # Safety
@@ -277,8 +275,8 @@ pub unsafe extern "C" fn flyonic_vec_env_create(
             cfg,
             threads,
             spec,
-            dones: vec![false; num_envs],
-            truncated: vec![false; num_envs],
+            dones: flyonic::error::try_vec(num_envs, false, "num_envs", num_envs)?,
+            truncated: flyonic::error::try_vec(num_envs, false, "num_envs", num_envs)?,
         })
     })
 }

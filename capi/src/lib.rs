@@ -33,6 +33,9 @@ pub const FLYONIC_ERR_PARSE: c_int = -4;
 pub const FLYONIC_ERR_OTHER: c_int = -5;
 /// A bug: the library panicked (the panic was caught; the handle should be freed).
 pub const FLYONIC_ERR_PANIC: c_int = -6;
+/// The memory a size argument asks for (`num_envs`, `n`) cannot be allocated in this process:
+/// `flyonic::Error::OutOfMemory`, refused instead of aborting.
+pub const FLYONIC_ERR_MEMORY: c_int = -7;
 
 thread_local! {
     static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
@@ -59,6 +62,7 @@ impl From<flyonic::Error> for Failure {
             flyonic::Error::Invalid { .. } => FLYONIC_ERR_INVALID,
             flyonic::Error::Io { .. } => FLYONIC_ERR_IO,
             flyonic::Error::Parse { .. } => FLYONIC_ERR_PARSE,
+            flyonic::Error::OutOfMemory { .. } => FLYONIC_ERR_MEMORY,
             flyonic::Error::Other(_) => FLYONIC_ERR_OTHER,
         };
         Failure {
@@ -114,7 +118,8 @@ pub(crate) unsafe fn deref_mut<'a, T>(p: *mut T, arg: &str) -> Result<&'a mut T,
     p.as_mut().ok_or_else(|| Failure::null(arg))
 }
 
-/// The `len` values at `p` (`arg` and `want` name them in errors: `len` must equal `want`).
+/// The `len` values at `p` (`arg` and `want` name them in errors: `len` must equal `want`, and
+/// be a length a buffer can have, at most `isize::MAX` bytes).
 ///
 /// # Safety
 /// `p` is NULL or points to `len` readable values.
@@ -124,7 +129,7 @@ pub(crate) unsafe fn slice<'a, T>(
     arg: &str,
     want: Want,
 ) -> Result<&'a [T], Failure> {
-    want.check(arg, len)?;
+    want.check::<T>(arg, len)?;
     if p.is_null() {
         return Err(Failure::null(arg));
     }
@@ -141,7 +146,7 @@ pub(crate) unsafe fn slice_mut<'a, T>(
     arg: &str,
     want: Want,
 ) -> Result<&'a mut [T], Failure> {
-    want.check(arg, len)?;
+    want.check::<T>(arg, len)?;
     if p.is_null() {
         return Err(Failure::null(arg));
     }
@@ -153,8 +158,16 @@ pub(crate) unsafe fn slice_mut<'a, T>(
 pub(crate) struct Want(pub usize, pub &'static str);
 
 impl Want {
-    fn check(self, arg: &str, len: usize) -> Outcome {
-        if len == self.0 {
+    fn check<T>(self, arg: &str, len: usize) -> Outcome {
+        let max = isize::MAX as usize / std::mem::size_of::<T>().max(1);
+        if len > max {
+            Err(flyonic::Error::invalid(
+                format!("{arg} length"),
+                len,
+                format!("must be {} ({}), and no buffer holds more than {max} values", self.0, self.1),
+            )
+            .into())
+        } else if len == self.0 {
             Ok(())
         } else {
             Err(flyonic::Error::invalid(

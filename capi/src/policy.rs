@@ -3,7 +3,6 @@
 use crate::{create, deref, deref_mut, free, guard, slice, slice_mut, text, Want};
 use flyonic::trainer::learner::{stream, STREAM_EVAL};
 use flyonic::trainer::load_policy;
-use flyonic::Error;
 use rand_chacha::ChaCha8Rng;
 use std::ffi::{c_char, c_int};
 use std::path::Path;
@@ -69,9 +68,11 @@ pub unsafe extern "C" fn flyonic_policy_seed(policy: *mut Policy, seed: u64) -> 
     })
 }
 
-/// Actions for `n` observations (row-major, `obs_len = n × obs_dim`), written to `actions`
-/// (`actions_len = n × action_dim`): the mean action with `deterministic != 0` (as `flyonic eval
-/// --deterministic`), else a sample of the policy's Gaussian, squashed as in training.
+/// Actions for `n` observations (row-major, `obs_len = n × obs_dim`, every value finite), written
+/// to `actions` (`actions_len = n × action_dim`): the mean action with `deterministic != 0` (as
+/// `flyonic eval --deterministic`), else a sample of the policy's Gaussian, squashed as in
+/// training. The lengths and the finiteness are the library's checks (`Policy::batch_lengths`,
+/// `Policy::check_observations`), the ones Python's `Policy.act` makes.
 ///
 /// # Safety
 /// `policy` is NULL or a handle; the buffers NULL or valid for their lengths.
@@ -87,17 +88,10 @@ pub unsafe extern "C" fn flyonic_policy_act(
 ) -> c_int {
     guard(|| {
         let p = deref_mut(policy, "policy")?;
-        if n == 0 {
-            return Err(Error::invalid("n", 0, "must be >= 1 (the number of observations)").into());
-        }
-        let (od, ad) = (p.policy.obs_dim(), p.policy.action_dim());
-        let obs = slice(obs, obs_len, "obs", Want(n.saturating_mul(od), "n * obs_dim"))?;
-        let actions = slice_mut(
-            actions,
-            actions_len,
-            "actions",
-            Want(n.saturating_mul(ad), "n * action_dim"),
-        )?;
+        let (obs_want, actions_want) = p.policy.batch_lengths(n)?;
+        let obs = slice(obs, obs_len, "obs", Want(obs_want, "n * obs_dim"))?;
+        let actions = slice_mut(actions, actions_len, "actions", Want(actions_want, "n * action_dim"))?;
+        p.policy.check_observations(obs)?;
         p.policy.act(obs, n, deterministic != 0, &mut p.rng, actions);
         Ok(())
     })

@@ -200,6 +200,42 @@ fn a_whole_run_config_with_an_env_table_is_read() {
 }
 
 #[test]
+fn a_whole_run_config_gives_the_env_flyonic_eval_flies() {
+    // `flyonic eval`/`fly` fly a run's policy on `eval.env` over `[env]` with the last curriculum
+    // phase's overrides (here another course, r_tol and time_penalty); so does the C ABI.
+    let run = "[env]\nenv = \"vtol2d\"\nr_tol = 0.3\ntime_penalty = 0.5\n\n[eval]\nenv = { r_tol = 0.4 }\n\n\
+               [[curriculum.phase]]\nname = \"a\"\nsteps = 10\n\n[[curriculum.phase]]\nname = \"b\"\n\
+               env = { time_penalty = 0.25, num_waypoints = 3 }\n";
+    let flown = flyonic::trainer::TrainConfig::from_toml_str(run, Path::new("run"))
+        .unwrap()
+        .flown_env_table();
+    let flown = toml::to_string(&flown).unwrap();
+    assert!(flown.contains("r_tol = 0.4") && flown.contains("time_penalty = 0.25"), "{flown}");
+    let c = normalise(&run_c(&["env", run, "2", "300"]));
+    assert_same(&c, &rust_episode(&flown, 2, 300, None), "whole run config");
+}
+
+#[test]
+fn the_largest_sizes_work_or_are_memory_errors_under_4_gib() {
+    // `flyonic_policy_act` with n = 2·10⁶ and `flyonic_vec_env_create` with 2^20 envs, in a
+    // process limited to 4 GiB of address space: each works or is FLYONIC_ERR_MEMORY, no abort.
+    let policy = format!("{ROOT}/results/paper/quadrotor3d_slow/checkpoint.safetensors");
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 4194304 && exec \"$0\" memory 'env = \"quadrotor3d\"' \"$1\"")
+        .arg(episode_binary())
+        .arg(&policy)
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success() && stdout.trim() == "memory ok",
+        "{:?}: {stdout}{stderr}",
+        out.status
+    );
+}
+
+#[test]
 fn policy_episode_matches_the_rust_policy_exactly() {
     let policy = format!("{ROOT}/results/paper/vtol2d_slow/checkpoint.safetensors");
     let config = "env = \"vtol2d\"";

@@ -6,6 +6,9 @@
  *   episode policy CONFIG SEED STEPS POLICY   one env, the policy's deterministic actions
  *   episode vec    CONFIG SEED STEPS N        N envs with auto-reset, the test actions
  *   episode errors CONFIG POLICY              error paths; prints "errors ok"
+ *   episode memory CONFIG POLICY              the largest sizes (run under an address-space
+ *                                             limit): each works or is FLYONIC_ERR_MEMORY, never
+ *                                             an abort; prints "memory ok"
  *
  * Output lines: "sizes OBS_DIM ACTION_DIM", "obs ROW v...", "step K ROW REWARD TERMINATED
  * TRUNCATED", "info v..." (numbers as %.17g, which reads back exactly).
@@ -16,6 +19,7 @@
 #include "flyonic.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -160,6 +164,18 @@ static int run_errors(const char *config, const char *policy_path) {
                   FLYONIC_ERR_IO, "no/such/policy.safetensors");
     CHECK(flyonic_policy_load(policy_path, 1, &policy));
     bad += expect("no observations", flyonic_policy_act(policy, obs, 0, 0, 1, a, 0), FLYONIC_ERR_INVALID, "n = 0");
+    bad += expect("SIZE_MAX observations", flyonic_policy_act(policy, obs, SIZE_MAX, SIZE_MAX, 1, a, SIZE_MAX),
+                  FLYONIC_ERR_INVALID, "invalid n = ");
+    size_t pod = 0, pad = 0;
+    CHECK(flyonic_policy_sizes(policy, &pod, &pad));
+    double *pobs = alloc(2 * pod), *pact = alloc(2 * pad);
+    pobs[pod + 3] = NAN;
+    bad += expect("NaN observation", flyonic_policy_act(policy, pobs, 2 * pod, 2, 1, pact, 2 * pad),
+                  FLYONIC_ERR_INVALID, "observations[1, 3] = NaN: must be finite");
+    pobs[pod + 3] = -INFINITY;
+    bad += expect("inf observation", flyonic_policy_act(policy, pobs, 2 * pod, 2, 0, pact, 2 * pad),
+                  FLYONIC_ERR_INVALID, "observations[1, 3] = -inf: must be finite");
+    free(pobs), free(pact);
     CHECK(flyonic_policy_free(policy));
     CHECK(flyonic_env_free(env));
     CHECK(flyonic_env_free(NULL));
@@ -169,10 +185,35 @@ static int run_errors(const char *config, const char *policy_path) {
     return 0;
 }
 
+/* Expect `status` to be FLYONIC_OK or, with a message naming `field`, FLYONIC_ERR_MEMORY. */
+static int ok_or_memory(const char *what, int status, const char *field) {
+    if (status == FLYONIC_OK) return 0;
+    return expect(what, status, FLYONIC_ERR_MEMORY, field);
+}
+
+static int run_memory(const char *config, const char *policy_path) {
+    int bad = 0;
+    flyonic_policy *policy = NULL;
+    CHECK(flyonic_policy_load(policy_path, 1, &policy));
+    size_t od = 0, ad = 0, n = 2000000;
+    CHECK(flyonic_policy_sizes(policy, &od, &ad));
+    double *obs = alloc(n * od), *a = alloc(n * ad);
+    bad += ok_or_memory("2e6 observations", flyonic_policy_act(policy, obs, n * od, n, 1, a, n * ad), "n = ");
+    CHECK(flyonic_policy_free(policy));
+    free(obs), free(a);
+    flyonic_vec_env *vec = NULL;
+    bad += ok_or_memory("2^20 envs", flyonic_vec_env_create(config, (size_t)1 << 20, 1, &vec), "num_envs = 1048576");
+    CHECK(flyonic_vec_env_free(vec));
+    if (bad) return 1;
+    printf("memory ok\n");
+    return 0;
+}
+
 int main(int argc, char **argv) {
     if (argc == 4 && strcmp(argv[1], "errors") == 0) return run_errors(argv[2], argv[3]);
+    if (argc == 4 && strcmp(argv[1], "memory") == 0) return run_memory(argv[2], argv[3]);
     if (argc < 5) {
-        fprintf(stderr, "usage: episode env|policy|vec CONFIG SEED STEPS [POLICY|N] | errors CONFIG POLICY\n");
+        fprintf(stderr, "usage: episode env|policy|vec CONFIG SEED STEPS [POLICY|N] | errors|memory CONFIG POLICY\n");
         return 2;
     }
     const char *config = argv[2];
