@@ -164,7 +164,10 @@ impl Want {
             Err(flyonic::Error::invalid(
                 format!("{arg} length"),
                 len,
-                format!("must be {} ({}), and no buffer holds more than {max} values", self.0, self.1),
+                format!(
+                    "must be {} ({}), and no buffer holds more than {max} values",
+                    self.0, self.1
+                ),
             )
             .into())
         } else if len == self.0 {

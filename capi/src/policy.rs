@@ -90,7 +90,12 @@ pub unsafe extern "C" fn flyonic_policy_act(
         let p = deref_mut(policy, "policy")?;
         let (obs_want, actions_want) = p.policy.batch_lengths(n)?;
         let obs = slice(obs, obs_len, "obs", Want(obs_want, "n * obs_dim"))?;
-        let actions = slice_mut(actions, actions_len, "actions", Want(actions_want, "n * action_dim"))?;
+        let actions = slice_mut(
+            actions,
+            actions_len,
+            "actions",
+            Want(actions_want, "n * action_dim"),
+        )?;
         p.policy.check_observations(obs)?;
         p.policy.act(obs, n, deterministic != 0, &mut p.rng, actions);
         Ok(())

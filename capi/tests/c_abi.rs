@@ -210,7 +210,10 @@ fn a_whole_run_config_gives_the_env_flyonic_eval_flies() {
         .unwrap()
         .flown_env_table();
     let flown = toml::to_string(&flown).unwrap();
-    assert!(flown.contains("r_tol = 0.4") && flown.contains("time_penalty = 0.25"), "{flown}");
+    assert!(
+        flown.contains("r_tol = 0.4") && flown.contains("time_penalty = 0.25"),
+        "{flown}"
+    );
     let c = normalise(&run_c(&["env", run, "2", "300"]));
     assert_same(&c, &rust_episode(&flown, 2, 300, None), "whole run config");
 }
@@ -227,7 +230,10 @@ fn the_largest_sizes_work_or_are_memory_errors_under_4_gib() {
         .arg(&policy)
         .output()
         .unwrap();
-    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
     assert!(
         out.status.success() && stdout.trim() == "memory ok",
         "{:?}: {stdout}{stderr}",
