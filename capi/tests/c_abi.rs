@@ -32,7 +32,9 @@ fn episode_binary() -> PathBuf {
             .arg(format!("{ROOT}/capi/tests/c/episode.c"))
             .arg(format!("-L{}", lib.display()))
             .args(["-lflyonic", "-lm"])
-            .arg(format!("-Wl,-rpath,{}", lib.display()))
+            // DT_RPATH, not RUNPATH: it comes before LD_LIBRARY_PATH, which `cargo test` points at
+            // its own target directory, so the program loads the library `lib_dir` chose.
+            .arg(format!("-Wl,--disable-new-dtags,-rpath,{}", lib.display()))
             .arg("-o")
             .arg(&out)
             .status()
