@@ -320,15 +320,15 @@ pub struct VecEnv<V: Vehicle> {
 }
 
 impl<V: Vehicle> VecEnv<V> {
-    /// About how many bytes `n_envs` envs of `proto` take: the envs with their heap, the
-    /// per-thread step buffers and the finished-episode list.
+    /// About how many bytes `n_envs` envs of `proto` take: the envs with their heap, each one's
+    /// final observation, the per-thread observation, action and reward buffers and two flags,
+    /// and the finished-episode list.
     fn bytes_for(proto: &WaypointEnv<V>, n_envs: usize) -> u64 {
         let per_env = std::mem::size_of::<Slot<V>>()
             + proto.heap_bytes()
-            + V::OBS_DIM * std::mem::size_of::<f64>()
-            + std::mem::size_of::<EpisodeSummary>()
-            + (V::OBS_DIM + V::ACTION_DIM + 1) * std::mem::size_of::<f64>()
-            + 2;
+            + (2 * V::OBS_DIM + V::ACTION_DIM + 1) * std::mem::size_of::<f64>()
+            + 2
+            + std::mem::size_of::<EpisodeSummary>();
         (n_envs as u64).saturating_mul(per_env as u64)
     }
 
