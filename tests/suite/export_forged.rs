@@ -1,5 +1,5 @@
 //! A forged checkpoint cannot inject code into what flyonic writes from it. The checksum is
-//! unkeyed (src/trainer/checkpoint.rs, module docs), so anyone can edit a checkpoint and
+//! unkeyed (src/checkpoint/, module docs), so anyone can edit a checkpoint and
 //! recompute it; the test does exactly that with its own FNV-1a (written from the module docs,
 //! not taken from the crate) and a payload that closes a C comment, declares a constructor,
 //! opens a string, breaks the line and closes an HTML script:
