@@ -18,6 +18,8 @@ from .policy import Policy
 from .evaluation import evaluate
 from .training import load_config, train
 from .controller import PidController
+from . import errors
+from .errors import FlyonicError
 
-__all__ = ["__version__", "ENV_IDS", "FlyonicEnv", "VectorEnv", "make", "Policy", "evaluate", "load_config", "train", "PidController"]
+__all__ = ["__version__", "ENV_IDS", "FlyonicEnv", "VectorEnv", "make", "Policy", "evaluate", "load_config", "train", "PidController", "errors", "FlyonicError"]
 

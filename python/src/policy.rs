@@ -2,10 +2,10 @@
 //! (`flyonic::checkpoint::load_policy`), acting through the Rust forward pass (observation
 //! normalisation, actor MLP, Gaussian sample or mean, squash). `flyonic.Policy` (policy.py) wraps it.
 
-use crate::errors::{no_panic, to_py};
+use crate::errors::{file_not_found, no_panic, to_py};
 use flyonic::checkpoint::{load_policy, LoadedPolicy};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -26,7 +26,7 @@ pub struct NativePolicy {
 fn load_error(e: flyonic::Error) -> PyErr {
     match &e {
         flyonic::Error::Io { path, source } if source.kind() == std::io::ErrorKind::NotFound => {
-            PyFileNotFoundError::new_err((2, "no checkpoint file".to_string(), path.display().to_string()))
+            file_not_found("no checkpoint file", path)
         }
         _ => to_py(e),
     }
