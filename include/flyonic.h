@@ -102,7 +102,8 @@ int flyonic_vec_env_action_space(const flyonic_vec_env *env, int declared, doubl
 int flyonic_vec_env_reset(flyonic_vec_env *env, const uint64_t *seed, double *obs, size_t obs_len);
 /* Step every env (actions: num_envs x action_dim). rewards/terminated/truncated hold num_envs
  * values. An env whose episode ends is reset within the step (its obs row starts the next
- * episode); a non-finite action ends that env's episode (FLYONIC_END_INVALID_ACTION). */
+ * episode); a non-finite action ends that env's episode (FLYONIC_END_INVALID_ACTION). Stepping
+ * before the first flyonic_vec_env_reset is FLYONIC_ERR_OTHER. */
 int flyonic_vec_env_step(flyonic_vec_env *env, const double *actions, size_t actions_len, double *obs,
                          size_t obs_len, double *rewards, uint8_t *terminated, uint8_t *truncated,
                          size_t num_envs);

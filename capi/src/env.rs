@@ -29,6 +29,8 @@ pub struct VecEnv {
     spec: EnvSpec,
     dones: Vec<bool>,
     truncated: Vec<bool>,
+    /// [`flyonic_vec_env_reset`] has run: stepping before it is refused, as the single env does.
+    started: bool,
 }
 
 /// The env config of a TOML text: the keys of an `[env]` table (`env` names the environment), or
@@ -277,6 +279,7 @@ pub unsafe extern "C" fn flyonic_vec_env_create(
             spec,
             dones: flyonic::error::try_vec(num_envs, false, "num_envs", num_envs)?,
             truncated: flyonic::error::try_vec(num_envs, false, "num_envs", num_envs)?,
+            started: false,
         })
     })
 }
@@ -350,6 +353,7 @@ pub unsafe extern "C" fn flyonic_vec_env_reset(
             v.env = make_vec_env(&v.cfg, n, s, v.threads)?;
         }
         v.env.reset_all(obs);
+        v.started = true;
         Ok(())
     })
 }
@@ -357,7 +361,8 @@ pub unsafe extern "C" fn flyonic_vec_env_reset(
 /// Step every env (`actions`: `num_envs × action_dim`, row-major) and write observations, rewards
 /// and flags (`num_envs` each, 1 or 0). An env whose episode ends is reset in the same step: its
 /// row of `obs` is the first observation of its next episode. A non-finite action ends that env's
-/// episode (end reason `invalid_action`) instead of being an error.
+/// episode (end reason `invalid_action`) instead of being an error. Stepping before the first
+/// [`flyonic_vec_env_reset`] is [`FLYONIC_ERR_OTHER`](crate::FLYONIC_ERR_OTHER), as for one env.
 ///
 /// # Safety
 /// `env` is NULL or a handle; every buffer NULL or valid for its length (`num_envs` for
@@ -389,6 +394,9 @@ pub unsafe extern "C" fn flyonic_vec_env_step(
         let rewards = slice_mut(rewards, num_envs, "rewards", each)?;
         let terminated = slice_mut(terminated, num_envs, "terminated", each)?;
         let truncated = slice_mut(truncated, num_envs, "truncated", each)?;
+        if !v.started {
+            return Err(flyonic::env::waypoint_env::not_reset_error().into());
+        }
         v.env.step(actions, obs, rewards, &mut v.dones, &mut v.truncated);
         for i in 0..n {
             terminated[i] = u8::from(v.dones[i] && !v.truncated[i]);

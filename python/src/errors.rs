@@ -2,8 +2,8 @@
 //! library error, each also the built-in exception that older code catches.
 
 use pyo3::exceptions::{PyFileNotFoundError, PyMemoryError, PyOSError, PyRuntimeError, PyValueError};
-use pyo3::types::PyType;
 use pyo3::prelude::PyAnyMethods;
+use pyo3::types::PyType;
 use pyo3::{PyErr, Python};
 
 /// The class of `flyonic.errors` for `e`, and the built-in exception it also is (used as it is
@@ -15,7 +15,9 @@ fn class_of(e: &flyonic::Error) -> (&'static str, fn(String) -> PyErr) {
         }
         flyonic::Error::Io { .. } => ("FlyonicIOError", PyOSError::new_err),
         flyonic::Error::OutOfMemory { .. } => ("OutOfMemoryError", PyMemoryError::new_err),
-        flyonic::Error::Invalid { .. } | flyonic::Error::Parse { .. } => ("InvalidConfigError", PyValueError::new_err),
+        flyonic::Error::Invalid { .. } | flyonic::Error::Parse { .. } => {
+            ("InvalidConfigError", PyValueError::new_err)
+        }
         flyonic::Error::Checkpoint { .. } => ("CheckpointError", PyValueError::new_err),
         flyonic::Error::Diverged(_) => ("DivergenceError", PyRuntimeError::new_err),
         flyonic::Error::RunDirectory(_) => ("RunDirectoryError", PyRuntimeError::new_err),

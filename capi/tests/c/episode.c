@@ -159,6 +159,17 @@ static int run_errors(const char *config, const char *policy_path) {
                   "reward = NULL");
     flyonic_vec_env *vec = NULL;
     bad += expect("zero envs", flyonic_vec_env_create(config, 0, 1, &vec), FLYONIC_ERR_INVALID, "num_envs");
+    CHECK(flyonic_vec_env_create(config, 2, 1, &vec));
+    {
+        double vobs[64], va[8] = {0}, vr[2];
+        uint8_t vterm[2], vtrunc[2];
+        bad += expect("vec step before reset",
+                      flyonic_vec_env_step(vec, va, 2 * ad, vobs, 2 * od, vr, vterm, vtrunc, 2), FLYONIC_ERR_OTHER,
+                      "call reset first");
+        CHECK(flyonic_vec_env_reset(vec, NULL, vobs, 2 * od));
+        CHECK(flyonic_vec_env_step(vec, va, 2 * ad, vobs, 2 * od, vr, vterm, vtrunc, 2));
+    }
+    CHECK(flyonic_vec_env_free(vec));
     flyonic_policy *policy = NULL;
     bad += expect("missing policy", flyonic_policy_load("no/such/policy.safetensors", 1, &policy),
                   FLYONIC_ERR_IO, "no/such/policy.safetensors");
