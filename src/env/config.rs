@@ -35,6 +35,7 @@ use super::reference_starts::ReferenceStarts;
 use super::reward::WaypointBonus;
 use crate::error::{Error, Result};
 use crate::integrate::{RotationCoefficients, GRAVITY_W};
+use crate::io::number_text::num;
 use crate::params::Coefficients;
 use crate::path::{office_track, Increment, WaypointGenerator, OFFICE_TARGETS};
 use crate::{Mat3, Vec3};
@@ -717,10 +718,32 @@ impl EnvConfig {
         for (i, g) in self.gravity.iter().enumerate() {
             crate::error::ensure_finite(&format!("gravity[{i}]"), *g)?;
         }
-        positive_finite("r_tol", self.r_tol)?;
+        let g = self.gravity_w().norm();
+        if g > MAX_GRAVITY {
+            return Err(Error::invalid(
+                "gravity",
+                format!("{:?} (‖g‖ = {} m/s²)", self.gravity, num(g)),
+                format!("‖gravity‖ must be ≤ {MAX_GRAVITY} m/s² (about 10 g; the faithful value is 9.81)"),
+            ));
+        }
+        in_range(
+            "r_tol",
+            self.r_tol,
+            MAX_R_TOL,
+            "m",
+            "the faithful radii are 0.5 m and 1 m; a larger one \
+             reaches the targets without flying to them",
+        )?;
         positive_finite("off_path_limit", self.off_path_limit)?;
         positive_finite("time_limit_per_waypoint", self.time_limit_per_waypoint)?;
-        positive_finite("dt", self.dt)?;
+        in_range(
+            "dt",
+            self.dt,
+            MAX_DT,
+            "s",
+            "the faithful step is 0.025 s; the explicit integration of the \
+             attitude is not the model on longer steps",
+        )?;
         let steps = self.time_limit() / self.dt;
         if steps > MAX_EPISODE_STEPS as f64 {
             return Err(Error::invalid(
@@ -868,6 +891,17 @@ impl EnvConfig {
     }
 }
 
+/// Largest accepted `‖gravity‖` \[m/s²\]: about 10 g (the faithful 9.81, the Moon's 1.62 and
+/// Jupiter's 24.8 all lie inside).
+pub const MAX_GRAVITY: f64 = 100.0;
+
+/// Largest accepted acceptance radius `r_tol` \[m\]: ten times the faithful vtol2d radius (1 m;
+/// the quadrotors' is 0.5 m). A radius of the course's scale reaches the targets without flying.
+pub const MAX_R_TOL: f64 = 10.0;
+
+/// Largest accepted time step `dt` \[s\]: four times the faithful 0.025 s.
+pub const MAX_DT: f64 = 0.1;
+
 /// The most steps an episode may take, `time_limit / dt` (so that every episode, and every
 /// evaluation, ends in bounded time; the faithful 3D episode is 480 steps).
 pub const MAX_EPISODE_STEPS: usize = 10_000_000;
@@ -896,6 +930,20 @@ fn positive_finite(field: &str, v: f64) -> Result<()> {
         Ok(())
     } else {
         Err(Error::invalid(field, v, "must be a finite number > 0"))
+    }
+}
+
+/// `v` in `(0, max]` (and finite), else an error naming the field, the value and the range with
+/// `unit` and `why` the range is what it is.
+fn in_range(field: &str, v: f64, max: f64, unit: &str, why: &str) -> Result<()> {
+    if v > 0.0 && v <= max {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            num(v),
+            format!("must lie in (0, {max}] {unit} ({why})"),
+        ))
     }
 }
 

@@ -54,6 +54,12 @@ pub trait VecEnvironment {
             "this environment cannot restore a saved state".into(),
         ))
     }
+    /// Whether the run this env serves was asked to stop (Ctrl-C, SIGTERM): the evaluation loop
+    /// [`run_actor_episodes`](crate::trainer::evaluate::run_actor_episodes) asks once per vector
+    /// step and returns the episodes so far at once, however many are left. Never (the default).
+    fn stop_requested(&self) -> bool {
+        false
+    }
 }
 
 /// What a finished episode reports to the learner (the metrics of docs/training.md are built from these).

@@ -194,7 +194,9 @@ pub fn run_episodes(
 /// env. `act(obs, n, actions)` gets the `n × obs_dim` observations of all `n` envs (row-major)
 /// and writes their `n × action_dim` actions; an error it returns ends the evaluation. Every
 /// buffer is allocated before the first step, so the loop itself allocates nothing (beyond what
-/// `act` does). `episodes` must be 1 to [`MAX_EPISODES`].
+/// `act` does). `episodes` must be 1 to [`MAX_EPISODES`]. When the env reports
+/// [`VecEnvironment::stop_requested`] (checked once per vector step, one atomic load) the loop
+/// ends at once with the episodes so far, fewer than `episodes`: the caller discards them.
 pub fn run_actor_episodes<F>(
     env: &mut dyn VecEnvironment,
     episodes: usize,
@@ -231,6 +233,9 @@ where
                 per_env[i].push(*s);
                 remaining -= 1;
             }
+        }
+        if env.stop_requested() {
+            break;
         }
         steps += 1;
         if steps > 100_000_000 {

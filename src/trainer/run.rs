@@ -190,9 +190,10 @@ struct Run<'a> {
     observer: &'a mut dyn TrainObserver,
 }
 
-/// The evaluation env of a run that may be asked to stop: once `stop` is set, every step ends
-/// every episode at once (an empty summary, nothing simulated), so the evaluation loop runs out
-/// of episodes within a few cheap steps; `abandoned` says so and the run discards the result.
+/// The evaluation env of a run that may be asked to stop: once `stop` is set, the step ends every
+/// episode at once (an empty summary, nothing simulated) and [`VecEnvironment::stop_requested`]
+/// ends the evaluation loop after that step, however many episodes are left; `abandoned` says so
+/// and the run discards the result.
 struct StopOnRequest<'a> {
     env: &'a mut dyn VecEnvironment,
     stop: Option<&'a AtomicBool>,
@@ -232,6 +233,10 @@ impl VecEnvironment for StopOnRequest<'_> {
         } else {
             self.env.step(actions, obs, rewards, dones, truncated);
         }
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.abandoned
     }
 
     fn drain_finished(&mut self, out: &mut Vec<EpisodeSummary>) {
@@ -1437,6 +1442,30 @@ mod tests {
             "{:?}",
             script.messages
         );
+    }
+
+    /// A stop request ends even the largest evaluation (10⁷ episodes) after one vector step: the
+    /// loop asks the env, not the episode count, when to end (it used to fly 10⁷/N cheap but
+    /// policy-driven steps, 10–13 s under load).
+    #[test]
+    fn a_stop_request_ends_a_ten_million_episode_evaluation_after_one_step() {
+        use crate::trainer::evaluate::{run_actor_episodes, MAX_EPISODES};
+        use crate::trainer::toy_env::{PointMassConfig, PointMassVec};
+        let mut inner = PointMassVec::new(&PointMassConfig::default(), 4, 1);
+        let stop = AtomicBool::new(true);
+        let mut env = StopOnRequest {
+            env: &mut inner,
+            stop: Some(&stop),
+            abandoned: false,
+        };
+        let mut calls = 0;
+        let eps = run_actor_episodes(&mut env, MAX_EPISODES, |_, _, _| {
+            calls += 1;
+            Ok(())
+        })
+        .unwrap();
+        assert!(env.abandoned);
+        assert_eq!((calls, eps.len()), (1, 4));
     }
 
     /// A stop request during an evaluation abandons it (no row, the checkpoint owes it); the

@@ -470,3 +470,42 @@ fn a_privileged_critic_out_of_range_or_without_a_course_is_refused() {
     assert_eq!(plain.policy.critic_course, 0);
     assert!(!plain.to_toml_string().unwrap().contains("critic_course"));
 }
+
+/// `r_tol = 1e300` reached every target at once (100 % success in 0.075 s), `gravity = 1e300` and
+/// `dt = 1e3` were accepted: each is bounded to a physically sensible range (docs/environments.md).
+#[test]
+fn acceptance_radius_gravity_and_time_step_beyond_their_physical_ranges_are_refused() {
+    for (env, text, needles) in [
+        ("vtol2d", "r_tol = 1e300", &["r_tol", "1e300", "(0, 10]"][..]),
+        ("vtol2d", "r_tol = 10.5", &["r_tol", "10.5", "(0, 10]"][..]),
+        (
+            "vtol2d",
+            "gravity = [0.0, 0.0, 1e300]",
+            &["gravity", "1e300", "≤ 100"][..],
+        ),
+        (
+            "quadrotor3d",
+            "gravity = [60.0, 0.0, -90.0]",
+            &["gravity", "108.16653826391968", "≤ 100"][..],
+        ),
+        ("vtol2d", "dt = 1e3", &["dt", "1000", "(0, 0.1]"][..]),
+        ("office", "dt = 0.2", &["dt", "0.2", "(0, 0.1]"][..]),
+    ] {
+        let e = err_of(EnvConfig::from_toml_str(
+            &format!("env = \"{env}\"\n{text}\n"),
+            "t",
+        ));
+        assert_mentions(&e, needles);
+    }
+    // The edges of the ranges are accepted, and so is every faithful default.
+    for text in [
+        "env = \"vtol2d\"\nr_tol = 10.0\n",
+        "env = \"quadrotor3d\"\ngravity = [0.0, 60.0, -80.0]\n",
+        "env = \"office\"\ndt = 0.1\n",
+    ] {
+        EnvConfig::from_toml_str(text, "t").unwrap();
+    }
+    for cfg in [EnvConfig::quadrotor3d(), EnvConfig::vtol2d(), EnvConfig::office()] {
+        cfg.validate().unwrap();
+    }
+}
