@@ -1,6 +1,7 @@
 # Fill the `expected` outputs of a flyonic-cases file with the original Julia Flyonic.
 #
 #   julia --project=julia julia/record.jl IN OUT [--flyonic PATH] [--keep-going] [--fill-missing]
+#                                                 [--only-comparable]
 #
 # IN is a case file (usually input-only, e.g. validation/inputs/random.json); OUT receives the same
 # document with `expected` filled for every case and `source` set to the Julia version and the
@@ -16,20 +17,30 @@
 #   julia --project=julia julia/record.jl in.json out.json --flyonic A --keep-going
 #   julia --project=julia julia/record.jl out.json out.json --flyonic B --keep-going --fill-missing
 #
-# `source` then names both checkouts. OUT is written atomically (temporary file + rename).
-# Exit status: 0 every case has `expected`, 1 some do not (--keep-going), 2 error (nothing written).
+# `source` then names both checkouts.
+#
+# --only-comparable leaves out of OUT the cases the checkout cannot evaluate because it hard-codes
+# something else (the harness's "not comparable: ..." errors: gravity in src/RigidBodies.jl, the
+# thrust coefficients, a parameter set it lacks), listed on stderr as "left out (not comparable)".
+# A file drawn with both gravity settings (`flyonic parity --write-inputs both.json --gravity
+# mixed`) then records from a checkout with gravity off and from one with gravity on alike.
+#
+# OUT is written atomically (temporary file + rename). Exit status: 0 every case of OUT has
+# `expected`, 1 some do not (--keep-going) or OUT has no case at all (every one left out), 2 error
+# (nothing written).
 
 using FlyonicHarness
 import JSON
 using OrderedCollections: OrderedDict
 
-const USAGE = "usage: julia --project=julia julia/record.jl IN OUT [--flyonic PATH] [--keep-going] [--fill-missing]"
+const USAGE = "usage: julia --project=julia julia/record.jl IN OUT [--flyonic PATH] [--keep-going] [--fill-missing] [--only-comparable]"
 
 function parse_args(args::Vector{String})
     positional = String[]
     flyonic = get(ENV, "FLYONIC_DIR", "")
     keep_going = false
     fill_missing = false
+    only_comparable = false
     i = 1
     while i <= length(args)
         arg = args[i]
@@ -44,6 +55,8 @@ function parse_args(args::Vector{String})
             keep_going = true
         elseif arg == "--fill-missing"
             fill_missing = true
+        elseif arg == "--only-comparable"
+            only_comparable = true
         elseif startswith(arg, "--")
             error("unknown option $arg\n$USAGE")
         else
@@ -54,7 +67,7 @@ function parse_args(args::Vector{String})
     length(positional) == 2 || error("expected IN and OUT\n$USAGE")
     isempty(flyonic) && error("no Flyonic checkout: pass --flyonic PATH or set FLYONIC_DIR\n$USAGE")
     return (input = positional[1], output = positional[2], flyonic = String(flyonic),
-            keep_going = keep_going, fill_missing = fill_missing)
+            keep_going = keep_going, fill_missing = fill_missing, only_comparable = only_comparable)
 end
 
 "A case has `expected` unless the key is absent or `null` (JSON.jl parses `null` as `nothing`)."
@@ -95,17 +108,26 @@ function main(args::Vector{String})
     println(stderr, "recording with ", source)
 
     recorded = 0
+    kept = empty(cases)
     for case in cases
-        opts.fill_missing && has_expected(case) && continue
-        try
-            case["expected"] = evaluate_case(case)
-            recorded += 1
-        catch err
-            (opts.keep_going && err isa ErrorException) || rethrow()
-            delete!(case, "expected")
-            println(stderr, "skipped (not recorded): ", err.msg)
+        if !(opts.fill_missing && has_expected(case))
+            try
+                case["expected"] = evaluate_case(case)
+                recorded += 1
+            catch err
+                err isa ErrorException || rethrow()
+                if opts.only_comparable && occursin("not comparable:", err.msg)
+                    println(stderr, "left out (not comparable): ", err.msg)
+                    continue
+                end
+                opts.keep_going || rethrow()
+                delete!(case, "expected")
+                println(stderr, "skipped (not recorded): ", err.msg)
+            end
         end
+        push!(kept, case)
     end
+    doc["cases"] = kept
 
     old_source = get(doc, "source", nothing)
     if opts.fill_missing && had_expected && old_source isa AbstractString && !isempty(old_source)
@@ -114,10 +136,11 @@ function main(args::Vector{String})
         doc["source"] = source
     end
     write_json_atomically(opts.output, doc)
-    missing_count = count(!has_expected, cases)
-    println(stderr, "recorded $recorded cases; $(length(cases) - missing_count) of $(length(cases)) " *
-                    "have expected outputs; wrote $(opts.output)")
-    return missing_count == 0 ? 0 : 1
+    missing_count = count(!has_expected, kept)
+    println(stderr, "recorded $recorded cases; $(length(kept) - missing_count) of $(length(kept)) " *
+                    "have expected outputs ($(length(cases) - length(kept)) left out); wrote $(opts.output)")
+    isempty(kept) && println(stderr, "record.jl: no case left to record: the checkout could evaluate none")
+    return missing_count == 0 && !isempty(kept) ? 0 : 1
 end
 
 if abspath(PROGRAM_FILE) == @__FILE__

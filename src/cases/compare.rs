@@ -375,9 +375,16 @@ impl Report {
         self.rows.iter().map(|r| r.unsupported).sum()
     }
 
-    /// No failure, and no unsupported case unless `skip_unsupported`.
+    /// Cases compared with their `expected` (replayed, unsupported ones not counted).
+    pub fn compared(&self) -> usize {
+        self.cases() - self.unsupported()
+    }
+
+    /// At least one case compared, no failure, and no unsupported case unless
+    /// `skip_unsupported`. A report that compared nothing fails: `flyonic parity` drops the cases
+    /// the checkout cannot evaluate, and a run that dropped every one proves nothing.
     pub fn passed(&self, skip_unsupported: bool) -> bool {
-        self.failed() == 0 && (skip_unsupported || self.unsupported() == 0)
+        self.compared() > 0 && self.failed() == 0 && (skip_unsupported || self.unsupported() == 0)
     }
 
     /// The per-function table, then one line per failing case, then a verdict line.
@@ -416,13 +423,18 @@ impl Report {
             let _ = writeln!(s, "{tag} {f}");
         }
         let (n, failed, unsupported) = (self.cases(), self.failed(), self.unsupported());
-        if self.passed(skip_unsupported) {
+        if self.compared() == 0 {
+            let _ = writeln!(
+                s,
+                "FAILED: no case was compared ({n} replayed, {unsupported} of them unsupported)"
+            );
+        } else if self.passed(skip_unsupported) {
             let skipped = if unsupported > 0 {
                 format!(" ({unsupported} unsupported skipped)")
             } else {
                 String::new()
             };
-            let _ = writeln!(s, "ok: {} of {n} cases passed{skipped}", n - unsupported);
+            let _ = writeln!(s, "ok: {} of {n} cases passed{skipped}", self.compared());
         } else {
             let _ = writeln!(
                 s,

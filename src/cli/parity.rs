@@ -11,7 +11,8 @@ use std::process::ExitCode;
 #[derive(clap::Args)]
 #[command(after_help = "\
 Examples:
-  flyonic parity --flyonic ~/rl-min-time-flight --cases 50 --seed 3 --record recorded.json
+  flyonic parity --flyonic ~/rl-min-time-flight --gravity mixed --rollouts --record recorded.json
+  flyonic parity --flyonic ~/rl-min-time-flight --cases 50 --seed 3
   flyonic parity --write-inputs cases.json --cases 50          (no Julia needed: input-only file)
   flyonic parity --write-inputs validation/inputs/random.json --cases 20 --seed 1 \\
       --gravity mixed --coefficients mixed --upstream-sets     (= cases::random_cases(20, 1))
@@ -35,15 +36,19 @@ pub struct ParityArgs {
     /// Save the cases with Julia's outputs as `expected` (a case file for validation/).
     #[arg(long, value_name = "OUT")]
     record: Option<PathBuf>,
-    /// Do not fail because of cases the Rust port does not evaluate yet (`env_rollout`).
+    /// Do not fail because of cases of a function this version cannot evaluate; list them as SKIP.
+    /// Every function of the current case format is supported (`env_rollout` included), so this
+    /// only matters for files written for a newer format.
     #[arg(long)]
     skip_unsupported: bool,
     /// Only write the random input-only case file to OUT and exit (needs no Julia); fill it in
     /// with the Julia recorder julia/record.jl and check it with `flyonic replay`.
     #[arg(long, value_name = "OUT")]
     write_inputs: Option<PathBuf>,
-    /// Gravity of the rigid_body_simple cases. The checkout hard-codes it (the paper's stored
-    /// src/RigidBodies.jl: off) and the harness refuses other values; `mixed` draws both.
+    /// Gravity of the rigid_body_simple cases (and of the rollouts). The checkout hard-codes it in
+    /// src/RigidBodies.jl and the harness refuses other values (the copy of the paper's repository
+    /// this port was read from has it off; whether that is the latest version is not known);
+    /// `mixed` draws both, so that some cases compare with either.
     #[arg(long, value_enum, default_value_t = Switch::Off)]
     gravity: Switch,
     /// Crazyflie thrust coefficients of the crazyflie_model cases (hard-coded in the checkout's
@@ -54,8 +59,9 @@ pub struct ParityArgs {
     /// case); the paper's repository lacks them.
     #[arg(long)]
     upstream_sets: bool,
-    /// Also draw `--cases` env_rollout cases (quadrotor3d, vtol2d, office; up to 150 steps each).
-    /// `--gravity` and `--coefficients` fix their switches too.
+    /// Also draw the step-by-step rollouts: `--cases` env_rollout cases (quadrotor3d, vtol2d,
+    /// office; up to 150 steps each; `--gravity` and `--coefficients` fix their switches too) and
+    /// as many crazyflie_pid_rollout cases (1–5 steps, default params).
     #[arg(long)]
     rollouts: bool,
 }
@@ -102,7 +108,8 @@ impl ParityArgs {
     }
 }
 
-/// Run `flyonic parity`.
+/// Run `flyonic parity`: exit status 1 on any failure, and when no case was compared (every one
+/// dropped as not comparable with the checkout, [`Report::passed`]).
 pub fn run(args: ParityArgs) -> flyonic::Result<ExitCode> {
     let inputs = cases::random_cases_with(args.cases, args.seed, &args.random_options());
     if let Some(out) = &args.write_inputs {
@@ -193,6 +200,12 @@ fn evaluate_in_julia(
         }
         if not_comparable > 0 {
             eprintln!("{not_comparable} case(s) skipped as not comparable with this checkout");
+        }
+        if kept.is_empty() && not_comparable > 0 {
+            eprintln!(
+                "nothing left to compare: draw the switches the checkout hard-codes with \
+                 --gravity mixed and --coefficients mixed, or set them to its values"
+            );
         }
         file.cases = kept;
         if let Some(generator) = file.source.replace(source) {

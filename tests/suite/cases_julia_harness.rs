@@ -113,3 +113,30 @@ fn the_harness_writes_non_finite_numbers_as_the_format_s_strings() {
     );
     assert!(!record.contains("haskey(case, \"expected\")"));
 }
+
+/// The recording example that draws both gravity settings works with a checkout of either: with
+/// `--only-comparable` record.jl leaves out the cases the harness calls `not comparable:` (the
+/// message `require_gravity` and the other checks throw) and fails when it recorded nothing.
+#[test]
+fn record_jl_leaves_out_cases_the_checkout_cannot_evaluate_with_only_comparable() {
+    let record = read("julia/record.jl");
+    let harness = read("julia/src/FlyonicHarness.jl");
+    assert!(julia_function(&harness, "require_gravity").contains("error(\"not comparable: "));
+    assert!(julia_function(&record, "parse_args").contains("arg == \"--only-comparable\""));
+    let main = julia_function(&record, "main");
+    assert!(main.contains("occursin(\"not comparable:\", err.msg)"), "{main}");
+    assert!(main.contains("!isempty(kept) ? 0 : 1"), "{main}");
+    for doc in ["julia/README.md", "docs/parity.md"] {
+        let text = read(doc).replace("\\\n", " ");
+        let example = text
+            .lines()
+            .find(|l| l.contains("julia/record.jl both.json"))
+            .unwrap_or_else(|| panic!("{doc}: no recording example of both.json"));
+        assert!(example.contains("--only-comparable"), "{doc}: {example}");
+        assert!(
+            text.lines()
+                .any(|l| l.contains("--write-inputs both.json") && l.contains("--gravity mixed")),
+            "{doc}: both.json must draw both gravity settings"
+        );
+    }
+}

@@ -204,3 +204,28 @@ fn cli_parity_without_julia_explains_what_to_do() {
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+/// A replay that compared nothing fails: an empty report (every case of `flyonic parity` dropped
+/// as not comparable with the checkout) and one of unsupported cases only, even when skipped.
+#[test]
+fn a_report_that_compared_nothing_fails() {
+    let empty = Report::new();
+    assert!(!empty.passed(false) && !empty.passed(true));
+    assert!(
+        empty.table(false).contains("FAILED: no case was compared"),
+        "{}",
+        empty.table(false)
+    );
+    let mut only = Report::new();
+    only.record(
+        "f.json",
+        "r1",
+        cases::CaseOutcome::unsupported(Function::EnvRollout),
+    );
+    assert!(!only.passed(true));
+    assert!(
+        only.table(true).contains("FAILED: no case was compared"),
+        "{}",
+        only.table(true)
+    );
+}

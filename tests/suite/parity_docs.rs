@@ -43,3 +43,59 @@ fn every_parity_flag_is_in_docs_parity_md() {
         "docs/parity.md lacks {missing:?} of `flyonic parity --help`"
     );
 }
+
+fn parity_help() -> String {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_flyonic"))
+        .args(["parity", "--help"])
+        .output()
+        .unwrap();
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// The help text of one option: from its line to the next option line.
+fn option_help<'a>(help: &'a str, flag: &str) -> &'a str {
+    let start = help
+        .find(&format!("      {flag}"))
+        .unwrap_or_else(|| panic!("{flag} in {help}"));
+    let rest = &help[start + flag.len() + 6..];
+    let end = rest.find("\n  -").unwrap_or(rest.len());
+    &rest[..end]
+}
+
+/// `--rollouts` also draws the PID rollouts; `--skip-unsupported` no longer calls `env_rollout`
+/// unsupported (every function of the format is evaluated).
+#[test]
+fn the_rollouts_and_skip_unsupported_help_say_what_they_do() {
+    let help = parity_help();
+    let rollouts = option_help(&help, "--rollouts");
+    assert!(
+        rollouts.contains("env_rollout") && rollouts.contains("crazyflie_pid_rollout"),
+        "{rollouts}"
+    );
+    let skip = option_help(&help, "--skip-unsupported");
+    assert!(
+        !skip.contains("(`env_rollout`)") && skip.contains("newer format"),
+        "{skip}"
+    );
+}
+
+/// The documented live-parity commands include the step-by-step rollouts and draw both gravity
+/// settings, so that they compare something whichever `RigidBodies.jl` the checkout has.
+#[test]
+fn the_documented_parity_commands_include_the_rollouts_and_both_gravities() {
+    for doc in ["docs/parity.md", "julia/README.md"] {
+        let text = std::fs::read_to_string(format!("{}/{doc}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        let joined = text.replace("\\\n", " ");
+        let commands: Vec<&str> = joined
+            .lines()
+            .filter(|l| l.contains(" parity --flyonic "))
+            .collect();
+        assert!(!commands.is_empty(), "{doc} shows no `parity --flyonic` command");
+        for c in commands {
+            assert!(
+                c.contains("--rollouts") && c.contains("--gravity mixed"),
+                "{doc}: {c}"
+            );
+        }
+    }
+}
