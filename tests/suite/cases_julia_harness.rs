@@ -140,3 +140,52 @@ fn record_jl_leaves_out_cases_the_checkout_cannot_evaluate_with_only_comparable(
         );
     }
 }
+
+/// The text of FlyonicRs.jl's function `name` whose first line starts with `head` (several methods
+/// share a name): to the first line that is exactly `end`.
+fn flyonic_rs_method<'a>(src: &'a str, head: &str) -> &'a str {
+    let start = src
+        .find(&format!("\nfunction {head}"))
+        .unwrap_or_else(|| panic!("no function {head}"));
+    let len = src[start..].find("\nend\n").expect("the function's end");
+    &src[start..start + len]
+}
+
+/// FlyonicRs.jl: the constructor frees the handle when any query after `flyonic_env_create`
+/// throws (both `bounds` calls included); without `seed` or `rng` each env draws its seed from
+/// Julia's global RNG (not 0 for all); `FlyonicPolicy` is an `RLBase.AbstractPolicy` (so that
+/// RLCore's `run(policy, env, stop, hook)` dispatches, `plan!` where it exists); `state(env)` is a
+/// copy that the next step does not overwrite.
+#[test]
+fn flyonic_rs_frees_on_every_error_seeds_apart_and_is_an_rlbase_policy() {
+    let src = read("julia/FlyonicRs/src/FlyonicRs.jl");
+    let ctor = flyonic_rs_method(&src, "FlyonicEnv(config::AbstractString");
+    let code = code_only(ctor);
+    let (guarded, after) = code.split_once("catch").expect("a try/catch in the constructor");
+    let guarded = guarded.split_once("try").expect("try").1;
+    for call in [
+        "flyonic_env_sizes",
+        "bounds(handle, Int(ad[]), true)",
+        "bounds(handle, Int(ad[]), false)",
+    ] {
+        assert!(guarded.contains(call), "{call} outside the try:\n{ctor}");
+    }
+    assert!(
+        after.contains("flyonic_env_free") && after.contains("rethrow()"),
+        "{ctor}"
+    );
+    assert!(!code.contains("UInt64(0)"), "every env seeded 0:\n{ctor}");
+    assert!(
+        code.contains("rand(something(rng, Random.default_rng()), UInt64)"),
+        "{ctor}"
+    );
+    assert!(src.contains("mutable struct FlyonicPolicy <: RLBase.AbstractPolicy"));
+    assert!(src.contains("RLBase.plan!(p::FlyonicPolicy, env::FlyonicEnv) = p(env)"));
+    assert!(src.contains("RLBase.state(env::FlyonicEnv) = copy(getfield(env, :obs))"));
+    assert!(src.contains("f === :state && return RLBase.state(env)"));
+    // The package's tests (run with `Pkg.test`, where Julia and libflyonic exist) cover the same.
+    let tests = read("julia/FlyonicRs/test/runtests.jl");
+    for needle in ["AbstractPolicy", "state(env)", "seed", "bounds"] {
+        assert!(tests.contains(needle), "runtests.jl lacks {needle}");
+    }
+}

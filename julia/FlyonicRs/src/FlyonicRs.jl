@@ -69,8 +69,10 @@ const END_REASONS = ("body_rate", "speed", "crashed", "time_limit", "off_path", 
 
 One flyonic-rs environment. `config` is a TOML text with the keys of the `[env]` table
 (docs/environments.md), e.g. `"env = \\"vtol2d\\"\\nphase = \\"fast\\""`. Courses are drawn from the
-Rust RNG `env_rng(seed, 0)` (as `flyonic fly --seed`); `seed` defaults to a number drawn from `rng`
-(if given) or 0; `Random.seed!(env, s)` restarts it at the next reset. The environment is reset
+Rust RNG `env_rng(seed, 0)` (as `flyonic fly --seed`); without `seed` it is a `UInt64` drawn from
+`rng` if given, else from Julia's global RNG (`Random.default_rng()`), so that envs built one
+after the other fly different course streams and `Random.seed!(s)` before building them makes
+their seeds reproducible. `Random.seed!(env, s)` restarts the stream at the next reset. The environment is reset
 once here, as the original's constructor does. `visualization`/`realtime` of the original are
 accepted and ignored (see `flyonic view` for the 3D viewer).
 """
@@ -95,15 +97,15 @@ function FlyonicEnv(config::AbstractString = "env = \"quadrotor3d\""; rng = noth
     check(ccall(sym(:flyonic_env_create), Cint, (Cstring, Ptr{Ptr{Cvoid}}), config, out))
     handle = out[]
     od, ad = Ref{Csize_t}(0), Ref{Csize_t}(0)
-    try
+    # Every query that may throw before the finalizer owns the handle frees it on the way out.
+    declared, effective = try
         check(ccall(sym(:flyonic_env_sizes), Cint, (Ptr{Cvoid}, Ptr{Csize_t}, Ptr{Csize_t}), handle, od, ad))
+        (bounds(handle, Int(ad[]), true), bounds(handle, Int(ad[]), false))
     catch
         ccall(sym(:flyonic_env_free), Cint, (Ptr{Cvoid},), handle)
         rethrow()
     end
-    declared = bounds(handle, Int(ad[]), true)
-    effective = bounds(handle, Int(ad[]), false)
-    s = seed !== nothing ? UInt64(seed) : rng !== nothing ? rand(rng, UInt64) : UInt64(0)
+    s = seed !== nothing ? UInt64(seed) : rand(something(rng, Random.default_rng()), UInt64)
     env = FlyonicEnv(handle, String(name), zeros(Float64, od[]), zeros(Float64, ad[]), zeros(Float64, INFO_LEN),
                      0.0, false, false, s, make_space(declared...),
                      make_space(fill(-Inf, od[]), fill(Inf, od[])), make_space(effective...))
@@ -176,7 +178,8 @@ if isdefined(RLBase, :act!)
     RLBase.act!(env::FlyonicEnv, a) = env(a)
 end
 
-RLBase.state(env::FlyonicEnv) = env.obs
+# A copy: the env's buffer is overwritten by the next step (a stored state must not change).
+RLBase.state(env::FlyonicEnv) = copy(getfield(env, :obs))
 RLBase.reward(env::FlyonicEnv) = env.reward
 # The original's `done`: a terminal condition or the time limit.
 RLBase.is_terminated(env::FlyonicEnv) = env.terminated || env.truncated
@@ -208,7 +211,7 @@ function Base.getproperty(env::FlyonicEnv, f::Symbol)
     f === :norm_way && return info(env).path_length
     f === :reached_goal && (i = info(env); return BitVector([k <= i.reached for k in 1:Int(i.n_targets)]))
     f === :done && return RLBase.is_terminated(env)
-    f === :state && return getfield(env, :obs)
+    f === :state && return RLBase.state(env)
     getfield(env, f)
 end
 
@@ -218,9 +221,11 @@ end
     FlyonicPolicy(path; seed = 1)
 
 A policy trained by `flyonic train` (its `.safetensors` checkpoint). Stochastic actions draw their
-noise from the stream `flyonic fly --controller PATH --seed seed` uses.
+noise from the stream `flyonic fly --controller PATH --seed seed` uses. An `RLBase.AbstractPolicy`:
+`policy(env)` is its action (RLBase 0.9, RLCore 0.8), `RLBase.plan!(policy, env)` too where it
+exists, so RLCore's `run(policy, env, StopAfterEpisode(1), hook)` flies it.
 """
-mutable struct FlyonicPolicy
+mutable struct FlyonicPolicy <: RLBase.AbstractPolicy
     handle::Ptr{Cvoid}
     obs_dim::Int
     action_dim::Int
@@ -266,5 +271,10 @@ function act(p::FlyonicPolicy, obs::AbstractVecOrMat{<:Real}; deterministic::Boo
 end
 
 (p::FlyonicPolicy)(env::FlyonicEnv) = act(p, RLBase.state(env))
+
+# RLBase ≥ 0.11 (RLCore ≥ 0.13) asks a policy for its action with `plan!`.
+if isdefined(RLBase, :plan!)
+    RLBase.plan!(p::FlyonicPolicy, env::FlyonicEnv) = p(env)
+end
 
 end # module
