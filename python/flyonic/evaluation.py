@@ -43,8 +43,9 @@ def evaluate(
     Returns ``{"episodes", "success_rate", "avg_velocity", "avg_completion_time",
     "best_completion_time", "mean_return"}``; values without a successful episode are ``None``.
     Also ``"end_reasons"``, the count of episodes per end reason (``{"success": 198, "off_path": 2}``).
-    On the flight envs (quadrotor3d, office) also ``"optimality_gap"``: ``{"mean", "min", "bound",
-    "gap"}``, each success's completion time over the point-mass bound of its course (docs/planning.md),
+    On the flight envs (quadrotor3d, office) also ``"optimality_gap"``: ``{"mean", "min", "reference",
+    "gap"}``, each success's completion time over the point-mass reference of its course (the
+    fastest point-mass plan ``flyonic plan``'s local search finds, not a proven bound; docs/planning.md),
     the lists with one entry per episode (``None`` for failures); absent when the env randomises
     the vehicle.
     """

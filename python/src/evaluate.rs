@@ -178,7 +178,7 @@ fn evaluate<'py>(
 }
 
 /// The dict of `flyonic eval --json` for the episodes `eps` of `n` envs on `seed`: the metrics and,
-/// for the flight envs, the optimality gap (`{"mean", "min", "bound", "gap"}`, docs/planning.md).
+/// for the flight envs, the optimality gap (`{"mean", "min", "reference", "gap"}`, docs/planning.md).
 fn report<'py>(
     py: Python<'py>,
     choice: &EnvChoice,
@@ -198,7 +198,7 @@ fn report<'py>(
         let o = PyDict::new(py);
         o.set_item("mean", num(g.mean))?;
         o.set_item("min", num(g.min))?;
-        o.set_item("bound", list(&g.bounds))?;
+        o.set_item("reference", list(&g.references))?;
         o.set_item("gap", list(&g.gaps))?;
         d.set_item("optimality_gap", o)?;
     }

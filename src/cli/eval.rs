@@ -23,7 +23,8 @@ Examples:
 Metrics (docs/training.md): success rate (every waypoint reached in order), average velocity of the
 successful flights (path length / completion time), average and best completion time of the
 successful flights, mean episode return, and the optimality gap: each success's completion time
-over the point-mass lower bound of its course (`flyonic plan`, docs/planning.md; about 6 ms
+over the point-mass reference of its course (`flyonic plan`, docs/planning.md: the fastest
+point-mass plan its local search finds, not a proven bound, so a gap below 1 is possible; about 6 ms
 for a 3-target course, 0.2–0.7 s for a 9-target one, on every core), mean and min. Without a success the
 velocity and times are NaN (null in --json). The policy samples its actions, as in the original,
 unless --deterministic.")]
@@ -99,7 +100,7 @@ fn num(x: f64) -> serde_json::Value {
     }
 }
 
-/// `{"mean", "min", "bound": [...], "gap": [...]}` of `--json` (null for failed episodes).
+/// `{"mean", "min", "reference": [...], "gap": [...]}` of `--json` (null for failed episodes).
 pub(super) fn gap_json(g: &flyonic::plan::gap::Gaps) -> serde_json::Value {
     let list = |v: &[Option<f64>]| {
         v.iter()
@@ -109,7 +110,7 @@ pub(super) fn gap_json(g: &flyonic::plan::gap::Gaps) -> serde_json::Value {
     serde_json::json!({
         "mean": num(g.mean),
         "min": num(g.min),
-        "bound": list(&g.bounds),
+        "reference": list(&g.references),
         "gap": list(&g.gaps),
     })
 }
@@ -117,12 +118,12 @@ pub(super) fn gap_json(g: &flyonic::plan::gap::Gaps) -> serde_json::Value {
 /// The table's optimality-gap line.
 pub(super) fn gap_line(g: &flyonic::plan::gap::Gaps) -> String {
     let c = |x: f64| flyonic::io::number_text::console(x, 4);
-    let bound = match g.bounds.iter().flatten().next() {
-        Some(b) if g.planned == 1 => format!("point-mass bound {b:.3} s"),
-        _ => format!("point-mass bounds of {} courses", g.planned),
+    let reference = match g.references.iter().flatten().next() {
+        Some(r) if g.planned == 1 => format!("point-mass reference {r:.3} s"),
+        _ => format!("point-mass references of {} courses", g.planned),
     };
     format!(
-        "optimality gap        mean {}, min {} (completion time / {bound})",
+        "optimality gap        mean {}, min {} (completion time / {reference})",
         c(g.mean),
         c(g.min)
     )

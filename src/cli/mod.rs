@@ -26,7 +26,7 @@ mod view;
 ///   flyonic train configs/quadrotor3d_slow.toml    the faithful paper setup (40 M vector steps, ~3 h)
 ///   flyonic train configs/quadrotor3d_fast.toml    then the fast phase, starting from the slow checkpoint
 ///   flyonic fly --env quadrotor3d --controller hover --out runs/hover     (CSV, JSON, SVG plot)
-///   flyonic plan office                            the point-mass lower bound on the lap (2.600 s)
+///   flyonic plan office                            the point-mass reference for the lap (2.600 s)
 ///   flyonic replay validation/*.json               check the physics against the reference cases
 ///   flyonic bench                                  measure simulator and training speed
 ///
@@ -56,7 +56,7 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Export a trained policy as a C function or an ONNX graph (docs/interop.md).
     Export(export::ExportArgs),
-    /// Lower bound on a course's completion time: the minimum-time point-mass plan (docs/planning.md).
+    /// Point-mass reference for a course's completion time: the fastest point-mass plan found (docs/planning.md).
     Plan(plan::PlanArgs),
     /// Write a self-contained HTML page that shows flights in 3D (play, scrub, telemetry).
     View(view::ViewArgs),

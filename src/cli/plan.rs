@@ -1,4 +1,4 @@
-//! `flyonic plan`: the point-mass lower bound on a course's completion time (docs/planning.md).
+//! `flyonic plan`: the point-mass reference for a course's completion time (docs/planning.md).
 
 use flyonic::env::config::EnvConfig;
 use flyonic::env::course::Course;
@@ -18,15 +18,17 @@ Examples:
   flyonic plan office                         the office track: 2.600 s (104 steps of 0.025 s)
   flyonic plan quadrotor3d --seed 7           the course `flyonic fly --seed 7` flies
   flyonic plan my_env.toml --out runs/plan    also write plan.csv and plan.svg
-  flyonic plan office --substeps 8            finer steps: towards the continuous-time bound
+  flyonic plan office --substeps 8            finer steps: towards the continuous-time point mass
 
-What it computes: the fewest steps in which a point mass with the vehicle's largest collective
-thrust (ẍ = u + g, |u| ≤ T_max/m), starting as the env starts, passes within r_tol of every target
-in order, moved by the env's own update on steps of dt/substeps. The vehicle's centre of mass obeys
-the same update with the same limit on its force, so no policy or controller can finish the course
-in fewer env steps (substeps = 1): the value is a lower bound on the completion time that
-`flyonic eval` reports (for vtol2d a thrust-only reference: the wing's lift is not bounded by it).
-The search over passage steps is local; docs/planning.md tells how it is checked.")]
+What it computes: a point-mass reference. A point mass with the vehicle's largest collective
+thrust (ẍ = u + g, |u| ≤ T_max/m), starting as the env starts and moved by the env's own update on
+steps of dt/substeps, passes within r_tol of every target in order; the planner reports the fewest
+steps its search finds such a plan for. The vehicle's centre of mass obeys the same update with the
+same limit on its force, so the exact point-mass minimum would bound every flight from below, but
+the search over the steps at which the targets are passed is local: the reported plan is feasible
+and proves nothing about fewer steps, so a flight can in principle be faster (a gap below 1 in
+`flyonic eval`). One target is exact; docs/planning.md tells how the rest is checked. For vtol2d
+the wing's lift is not covered at all (a thrust-only reference).")]
 pub struct PlanArgs {
     /// `office`, `quadrotor3d`, `vtol2d` (the faithful config) or an env TOML file (as `flyonic eval
     /// --env FILE`).
@@ -35,7 +37,7 @@ pub struct PlanArgs {
     /// For random-course envs: plan the course of this seed (the one `flyonic fly --seed S` flies).
     #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
-    /// Planner steps per env step (1: the env's own step, the bound on its completion times).
+    /// Planner steps per env step (1: the env's own step, the reference for its completion times).
     #[arg(long, value_name = "K", default_value_t = 1)]
     substeps: usize,
     /// Write DIR/plan.csv (one row per step) and DIR/plan.svg (path and speed).
@@ -82,7 +84,7 @@ pub fn run(args: PlanArgs) -> flyonic::Result<ExitCode> {
     );
     println!("point mass            T_max {thrust:.6} N, m {mass} kg: a_max {:.4} m/s², g {g} m/s² (thrust/weight {:.3})", pm.accel_max, pm.accel_max / g);
     println!(
-        "bound                 {:.4} s = {} steps of {} s",
+        "reference             {:.4} s = {} steps of {} s",
         p.time, p.steps, p.h
     );
     println!(

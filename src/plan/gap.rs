@@ -1,5 +1,5 @@
 //! The optimality gap of `flyonic eval`: each successful episode's completion time over the
-//! point-mass bound of its course (docs/planning.md, The optimality gap).
+//! point-mass reference of its course (docs/planning.md, The optimality gap).
 
 use super::{plan, CourseProblem, PointMass, SearchOptions};
 use crate::env::{env_rng, make_env, EnvConfig, EpisodeSummary};
@@ -33,9 +33,10 @@ pub fn given_course_order(k: usize, n_envs: usize) -> Vec<usize> {
 /// Bounds and gaps of one evaluation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gaps {
-    /// Per episode: the bound of its course \[s\] (successes only).
-    pub bounds: Vec<Option<f64>>,
-    /// Per episode: `t_end / bound` (successes only).
+    /// Per episode: the point-mass reference of its course \[s\] (successes only).
+    pub references: Vec<Option<f64>>,
+    /// Per episode: `t_end / reference` (successes only; below 1 where the flight beat the
+    /// planner's local search).
     pub gaps: Vec<Option<f64>>,
     /// Mean gap over the successes (NaN without one).
     pub mean: f64,
@@ -54,7 +55,7 @@ fn path_length(points: &[Vec3]) -> f64 {
 }
 
 /// Plan the course of every successful episode (`courses[k]` is the course of `episodes[k]`; equal
-/// courses are planned once) on the env's own step and divide its completion time by the bound.
+/// courses are planned once) on the env's own step and divide its completion time by the reference.
 /// A course whose path length differs from the episode's is refused (the courses were not the
 /// flown ones). The distinct courses are planned on up to `threads` threads (each plan is
 /// independent and deterministic, so the result does not depend on `threads`).
@@ -94,8 +95,8 @@ pub fn gaps(
         }));
     }
     let planned = plan_all(cfg, &distinct, threads)?;
-    let bounds: Vec<Option<f64>> = which.iter().map(|w| w.map(|i| planned[i])).collect();
-    let gaps: Vec<Option<f64>> = bounds
+    let references: Vec<Option<f64>> = which.iter().map(|w| w.map(|i| planned[i])).collect();
+    let gaps: Vec<Option<f64>> = references
         .iter()
         .zip(episodes)
         .map(|(b, e)| b.map(|b| e.t_end / b))
@@ -108,19 +109,19 @@ pub fn gaps(
             g.iter().sum::<f64>() / g.len() as f64
         },
         min: g.iter().copied().reduce(f64::min).unwrap_or(f64::NAN),
-        bounds,
+        references,
         gaps,
         planned: distinct.len(),
     })
 }
 
 /// The threads [`crate::trainer::evaluate::optimality_gap`] (`flyonic eval`, Python's `evaluate`)
-/// plans on: every available core (the bounds do not depend on it).
+/// plans on: every available core (the references do not depend on it).
 pub fn every_core() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-/// The bound of each course, planned on up to `threads` threads (thread w plans courses w,
+/// The reference of each course, planned on up to `threads` threads (thread w plans courses w,
 /// w + T, …); the error of the first course in order that fails.
 fn plan_all(cfg: &EnvConfig, courses: &[&[Vec3]], threads: usize) -> Result<Vec<f64>> {
     let pm = PointMass::for_env(cfg)?;
@@ -160,10 +161,10 @@ fn plan_all(cfg: &EnvConfig, courses: &[&[Vec3]], threads: usize) -> Result<Vec<
 mod tests {
     use super::*;
 
-    /// The bounds do not depend on the number of planning threads; a repeated course is planned
-    /// once and failures get no bound.
+    /// The references do not depend on the number of planning threads; a repeated course is
+    /// planned once and failures get none.
     #[test]
-    fn planning_on_threads_gives_the_same_bounds() {
+    fn planning_on_threads_gives_the_same_references() {
         let cfg = EnvConfig::quadrotor3d();
         let mut courses = episode_courses(&cfg, 3, 7, 7).unwrap();
         courses.push(courses[2].clone());
@@ -180,8 +181,8 @@ mod tests {
         let one = gaps(&cfg, &courses, &eps, 1).unwrap();
         // Eight episodes on seven courses, one repeated and one flown without success: six plans.
         assert_eq!(
-            (one.planned, one.bounds[4], one.bounds[7]),
-            (6, None, one.bounds[2])
+            (one.planned, one.references[4], one.references[7]),
+            (6, None, one.references[2])
         );
         for t in [2, 3, 16] {
             assert_eq!(gaps(&cfg, &courses, &eps, t).unwrap(), one, "{t} threads");

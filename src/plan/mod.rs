@@ -1,10 +1,12 @@
-//! A lower bound on the completion time of a course: the minimum-time point-mass plan
-//! (`flyonic plan`, docs/planning.md).
+//! A point-mass reference for the completion time of a course: the fastest point-mass plan the
+//! search finds (`flyonic plan`, docs/planning.md).
 //!
-//! [`model`] relaxes the vehicle to a point mass `ẍ = u + g`, `‖u‖ ≤ T_max/m`, [`feasibility`]
-//! decides for fixed passage steps how close that mass can come to every target (a convex
-//! problem with certificates both ways), [`search`] finds the fewest steps, and [`gap`] divides
-//! flown completion times by the bound of their course (`flyonic eval`).
+//! [`model`] relaxes the vehicle to a point mass `ẍ = u + g`, `‖u‖ ≤ T_max/m` (whose exact
+//! minimum time would bound the vehicle's from below), [`feasibility`] decides for fixed passage
+//! steps how close that mass can come to every target (a convex problem with certificates both
+//! ways), [`search`] looks for the fewest steps by a local search over the passage steps (so its
+//! value is a feasible plan's time, not a proven minimum), and [`gap`] divides flown completion
+//! times by the reference of their course (`flyonic eval`).
 
 pub mod feasibility;
 pub mod gap;
@@ -22,9 +24,9 @@ use crate::Vec3;
 pub struct Plan {
     /// Step h \[s\].
     pub h: f64,
-    /// Steps n: the bound is `n·h`.
+    /// Steps n: the reference is `n·h`.
     pub steps: usize,
-    /// The bound `n·h` \[s\].
+    /// The reference `n·h` \[s\].
     pub time: f64,
     /// Step at which each target is passed (`j_1 < … < j_M = n`).
     pub passage_steps: Vec<usize>,

@@ -3,7 +3,8 @@
 //! Every vehicle of the project moves its centre of mass by `ẍ = R·F_B/m + g`, and its force has
 //! at most the magnitude `T_max` of the collective thrust at the largest effective action. A
 //! point mass `ẍ = u + g` with `‖u‖ ≤ a_max = T_max/m` can therefore follow every path the
-//! vehicle can, and its minimum time is a lower bound on the vehicle's.
+//! vehicle can, and its exact minimum time is a lower bound on the vehicle's (the search of
+//! [`super::search`] finds a feasible plan, not a proven minimum: docs/planning.md).
 
 use crate::env::config::{EnvConfig, EnvKind, StartPosition};
 use crate::env::quadrotor3d::PWM_PER_ACTION;

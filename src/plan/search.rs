@@ -1,10 +1,15 @@
-//! The outer search: the fewest steps `n` for which some passage steps `j_1 < … < j_M = n` are
-//! feasible (docs/planning.md, The search).
+//! The outer search: the fewest steps `n` for which it finds feasible passage steps
+//! `j_1 < … < j_M = n` (docs/planning.md, The search). The search over the passage steps is
+//! local, so a step count it gives up on may still be feasible: the result is a feasible plan, an
+//! upper estimate of the point-mass minimum.
 //!
 //! Feasibility is monotone in `n` (a feasible plan with one more hover step `u = −g` in front is
 //! feasible for `n + 1`), so `n` is found by doubling and bisection. For each `n` the passage
 //! steps are improved by a pattern search on the inner solver's `r*`: move one `j_m` by ±δ while
-//! that lowers `r*`, halve δ when no move helps, stop at δ = 1 or as soon as `r* < r_tol`.
+//! that lowers `r*`, halve δ when no move helps, stop at δ = 1 or as soon as `r* < r_tol`. The
+//! search's "infeasible" is not monotone (it depends on where the pattern search starts), so after
+//! the bisection `n − 1` is tried again from the passages of the last plan found, and again one
+//! step lower after each success.
 
 use super::feasibility::{Bounds, Feasibility};
 use super::model::{CourseProblem, PointMass};
@@ -203,8 +208,15 @@ pub fn fewest_steps(problem: &CourseProblem, pm: &PointMass, opts: &SearchOption
             }
         }
     }
-    if miss.is_infinite() && hi > m {
-        miss = s.improve(rescaled(&hi_steps, hi - 1)).1.upper;
+    // The probe with one step fewer starts from the passages of the plan found last, not those of
+    // the bisection's failed try there, and may succeed: then that plan is taken and the probe
+    // repeated, so that `miss_one_step_less` is always a miss (≥ r_tol).
+    while miss.is_infinite() && hi > m {
+        let (steps, b, accel) = s.improve(rescaled(&hi_steps, hi - 1));
+        match accel {
+            Some(a) => (hi, hi_steps, hi_bounds, hi_accel) = (hi - 1, steps, b, a),
+            None => miss = b.upper,
+        }
     }
     Ok(SearchResult {
         passage_steps: hi_steps,

@@ -274,8 +274,8 @@ pub fn optimality_gap(
     seed: u64,
     eps: &[EpisodeSummary],
 ) -> Result<Option<Gaps>> {
-    // The bound is the nominal vehicle's: with randomised mass, thrust or gravity it is not a
-    // bound for the drawn vehicles, so no gap is reported (motor lag, delay and noise only slow the
+    // The reference is the nominal vehicle's: with randomised mass, thrust or gravity it is not
+    // one for the drawn vehicles, so no gap is reported (motor lag, delay and noise only slow the
     // vehicle down and keep it valid).
     let EnvChoice::Flight(cfg) = choice else {
         return Ok(None);

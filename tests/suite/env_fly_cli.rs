@@ -168,7 +168,7 @@ fn env_office_flies_the_runs_evaluation_env() {
     ]);
     assert_eq!(code, Some(0), "{err}");
     let j: serde_json::Value = serde_json::from_str(&out).unwrap();
-    let bound = j["optimality_gap"]["bound"][0].as_f64().unwrap();
+    let bound = j["optimality_gap"]["reference"][0].as_f64().unwrap();
     assert!(
         (bound - 2.600).abs() < 0.01,
         "the office track's bound, got {bound}"

@@ -240,7 +240,7 @@ fn cli_prints_the_bound_writes_files_and_refuses_bad_courses() {
     let out = std::env::temp_dir().join(format!("flyonic-plan-out-{}", std::process::id()));
     let (code, stdout, stderr) = run_flyonic(&["plan", "office", "--out", out.to_str().unwrap()]);
     assert_eq!(code, Some(0), "{stderr}");
-    let line = stdout.lines().find(|l| l.starts_with("bound")).unwrap();
+    let line = stdout.lines().find(|l| l.starts_with("reference")).unwrap();
     let t: f64 = line.split_whitespace().nth(1).unwrap().parse().unwrap();
     assert!(t <= 2.675 && t > 0.96 * 2.658, "{line}");
     let csv = std::fs::read_to_string(out.join("plan.csv")).unwrap();
@@ -290,7 +290,7 @@ fn eval_reports_the_gap_of_each_success() {
     let o: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let g = &o["optimality_gap"];
     let t = o["avg_completion_time"].as_f64().unwrap();
-    let bound = g["bound"][0].as_f64().unwrap();
+    let bound = g["reference"][0].as_f64().unwrap();
     assert!(bound <= t && bound <= 2.675);
     assert!((g["gap"][0].as_f64().unwrap() - t / bound).abs() < 1e-12);
     assert!((g["mean"].as_f64().unwrap() - t / bound).abs() < 1e-12);
@@ -315,7 +315,7 @@ fn eval_of_the_pid_baseline_reports_its_gap_too() {
     let o: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let g = &o["optimality_gap"];
     let t = o["avg_completion_time"].as_f64().unwrap();
-    let bound = g["bound"][0].as_f64().unwrap();
+    let bound = g["reference"][0].as_f64().unwrap();
     assert!((0.96 * 2.658..=2.675).contains(&bound), "{g}");
     assert!((g["gap"][0].as_f64().unwrap() - t / bound).abs() < 1e-12, "{g}");
     assert!((g["mean"].as_f64().unwrap() - t / bound).abs() < 1e-12, "{g}");
@@ -361,9 +361,139 @@ fn eval_matches_given_courses_to_their_episodes() {
     std::fs::remove_file(&f).unwrap();
     assert_eq!(code, Some(0), "{stderr}");
     let o: serde_json::Value = serde_json::from_str(&stdout).unwrap();
-    let bounds = o["optimality_gap"]["bound"].as_array().unwrap();
+    let bounds = o["optimality_gap"]["reference"].as_array().unwrap();
     assert_eq!(bounds.len(), 3);
     for b in bounds.iter().filter_map(|b| b.as_f64()) {
         assert!(b > 0.5 && b < 3.0, "{b}");
     }
+}
+
+/// The horizontal training courses of the world-velocity generalist, as its README evaluates them
+/// (`flyonic eval … --env FILE`).
+const HORIZONTAL: &str = "env = \"office\"\nphase = \"fast\"\nfinal_lookahead = \"straight\"\n\
+                          lookahead_targets = 3\nvelocity_frame = \"world\"\n\
+                          [waypoints]\ngenerator = \"horizontal\"\n";
+
+/// The flight of the world-velocity generalist (deterministic) on `course`: the centre of mass
+/// `(x_k, v_k)` after every step (world frame) and whether every target was reached.
+fn generalist_flight(cfg: &EnvConfig, course: &[Vec3]) -> (Vec<(Vec3, Vec3)>, bool) {
+    use rand::SeedableRng;
+    let ck = flyonic::trainer::checkpoint::Checkpoint::read(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/results/office_generalisation_one_run_world_velocity/checkpoint.safetensors"
+    )))
+    .unwrap();
+    let mut policy = ck.policy().unwrap();
+    let mut env = flyonic::env::make_env(cfg).unwrap();
+    let mut obs = env.reset_with_waypoints(course).unwrap().to_vec();
+    let state = |b: &flyonic::integrate::RigidBodyState| (b.x_w, b.r_w * b.v_b);
+    let mut states = vec![state(env.body())];
+    let mut action = vec![0.0; 4];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    loop {
+        policy.act(&obs, 1, true, &mut rng, &mut action);
+        let s = env.step(&action).unwrap();
+        let (done, end) = (s.done(), s.info.end);
+        obs = s.obs.to_vec();
+        states.push(state(env.body()));
+        if done {
+            return (states, end == Some(flyonic::env::EndReason::Success));
+        }
+    }
+}
+
+/// Issue 26's counterexample: episode 147 of the deterministic evaluation on the horizontal
+/// courses (32 envs, seed 1000003: env 23's second course). The generalist flies it in 159 env
+/// steps, and its centre of mass is a point-mass sequence (`u_k = (v_{k+1} − v_k)/Δt − g` within
+/// a_max, `x_{k+1} = x_k + Δt·v_{k+1}`), so the point-mass minimum is at most 159 steps. The
+/// planner said 162 (gap 0.981) and reported its successful probe with 161 steps as a "closest
+/// miss" of 0.49935 m < r_tol = 0.5 m: its bisection had declared step counts infeasible that
+/// were not. Now a successful probe is taken and the probe repeated; the search is still local,
+/// so its value is called a reference, not a bound (`the_plan_is_called_a_reference_not_a_bound`).
+#[test]
+fn a_flown_lap_is_never_faster_than_the_reference_of_its_course() {
+    let cfg = EnvConfig::from_toml_str(HORIZONTAL, "horizontal").unwrap();
+    let course = flyonic::plan::gap::episode_courses(&cfg, 32, 1_000_003, 200)
+        .unwrap()
+        .swap_remove(147);
+    let pm = PointMass::for_env(&cfg).unwrap();
+    let prob = CourseProblem::for_course(&cfg, &course, 1).unwrap();
+    let p = plan(&prob, &pm, &SearchOptions::default()).unwrap();
+    // The plan is feasible and the probe with one step fewer found nothing (≥ r_tol).
+    check_constraints(&prob, &pm, &p);
+    let (states, success) = generalist_flight(&cfg, &course);
+    let steps = states.len() - 1;
+    assert!(success && steps == 159, "{steps} steps, success {success}");
+    let dt = cfg.dt;
+    let mut peak: f64 = 0.0;
+    for w in states.windows(2) {
+        let ((x0, v0), (x1, v1)) = (w[0], w[1]);
+        assert!(
+            (x1 - x0 - v1 * dt).norm() < 1e-12,
+            "{}",
+            (x1 - x0 - v1 * dt).norm()
+        );
+        peak = peak.max(((v1 - v0) / dt - pm.gravity).norm());
+    }
+    // 22.43 m/s² (issue 26) against a_max = 22.816 m/s².
+    assert!((peak - 22.43).abs() < 0.01 && peak < pm.accel_max, "{peak}");
+    assert!(
+        p.steps <= steps,
+        "reference {} steps above the flown {steps}",
+        p.steps
+    );
+}
+
+/// The planner's value is the time of a point-mass plan its local search found (above a flown lap
+/// once, `a_flown_lap_is_never_faster_than_the_reference_of_its_course`), so neither the CLI nor
+/// the docs call it a bound or say that no policy can finish faster.
+#[test]
+fn the_plan_is_called_a_reference_not_a_bound() {
+    let claims = [
+        "lower bound",
+        "point-mass bound",
+        "no policy",
+        "as fast as physically possible",
+        "\"bound\"",
+    ];
+    let mut texts: Vec<(String, String)> = Vec::new();
+    for args in [
+        &["plan", "--help"][..],
+        &["plan", "office"][..],
+        &["eval", "--help"][..],
+        &["--help"][..],
+    ] {
+        let (code, stdout, stderr) = run_flyonic(args);
+        assert_eq!(code, Some(0), "{args:?}: {stderr}");
+        texts.push((format!("flyonic {}", args.join(" ")), stdout));
+    }
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mut files = vec![
+        "README.md".to_string(),
+        "docs/README.md".into(),
+        "docs/planning.md".into(),
+        "docs/training.md".into(),
+        "docs/python.md".into(),
+        "python/flyonic/evaluation.py".into(),
+    ];
+    for e in std::fs::read_dir(format!("{root}/results")).unwrap() {
+        let readme = e.unwrap().path().join("README.md");
+        if readme.is_file() {
+            files.push(readme.strip_prefix(root).unwrap().display().to_string());
+        }
+    }
+    for f in files {
+        texts.push((f.clone(), std::fs::read_to_string(format!("{root}/{f}")).unwrap()));
+    }
+    for (name, text) in &texts {
+        let flat = text.replace('\n', " ").replace("  ", " ").to_lowercase();
+        for c in claims {
+            assert!(!flat.contains(c), "{name} says {c:?}");
+        }
+    }
+    let (_, plan_out) = &texts[1];
+    assert!(
+        plan_out.lines().any(|l| l.starts_with("reference ")),
+        "{plan_out}"
+    );
 }
