@@ -487,12 +487,13 @@ pub struct EnvConfig {
     /// Constants of the fast phase.
     pub fast: PhaseParams,
     /// Gravity acceleration in W \[m/s²\]; `true`/`false` in a file mean (0, 0, −9.81)/(0, 0, 0).
-    /// Default on (docs/quirks.md, Q1: the stored `RigidBodies.jl` has it off).
+    /// Default on (docs/quirks.md, Q1: the one readable copy of `RigidBodies.jl` has it off).
+    /// `‖gravity‖ ≤ MAX_GRAVITY`.
     #[serde(deserialize_with = "gravity_from_spec")]
     pub gravity: [f64; 3],
     /// Crazyflie coefficient set (thrust polynomial, inertia and damping together); quadrotors only.
     pub coefficients: Coefficients,
-    /// Waypoint acceptance radius r_tol \[m\] (reached when ‖x − w‖ < r_tol).
+    /// Waypoint acceptance radius r_tol \[m\] (reached when ‖x − w‖ < r_tol), in `(0, MAX_R_TOL]`.
     pub r_tol: f64,
     /// N, the number of waypoints including the start point (the course has N + 1 points).
     pub num_waypoints: usize,
@@ -502,7 +503,8 @@ pub struct EnvConfig {
     pub off_path_limit: f64,
     /// The episode ends when t > N · this \[s\].
     pub time_limit_per_waypoint: f64,
-    /// Time step Δt \[s\]; the time limit may last at most [`MAX_EPISODE_STEPS`] steps.
+    /// Time step Δt \[s\], at most [`MAX_DT`]; the time limit may last at most
+    /// [`MAX_EPISODE_STEPS`] steps.
     pub dt: f64,
     /// The start state.
     pub initial: InitialState,

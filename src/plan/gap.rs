@@ -30,7 +30,7 @@ pub fn given_course_order(k: usize, n_envs: usize) -> Vec<usize> {
     (0..n).flat_map(|i| (i..k).step_by(n)).collect()
 }
 
-/// Bounds and gaps of one evaluation.
+/// References and gaps of one evaluation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gaps {
     /// Per episode: the point-mass reference of its course \[s\] (successes only).
