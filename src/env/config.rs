@@ -35,6 +35,7 @@ use crate::env::perturb::config::{Delay, Motor, Noise, Randomize};
 use crate::env::reference_starts::ReferenceStarts;
 use crate::env::reward::WaypointBonus;
 use crate::error::{Error, Result};
+use crate::io::number_text::num;
 use crate::sim::integrate::{RotationCoefficients, GRAVITY_W};
 use crate::sim::params::Coefficients;
 use crate::sim::path::{office_track, Increment, WaypointGenerator, OFFICE_TARGETS};
@@ -455,12 +456,13 @@ pub struct EnvConfig {
     /// Constants of the fast phase.
     pub fast: PhaseParams,
     /// Gravity acceleration in W \[m/s²\]; `true`/`false` in a file mean (0, 0, −9.81)/(0, 0, 0).
-    /// Default on (docs/quirks.md, Q1: the stored `RigidBodies.jl` has it off).
+    /// Default on (docs/quirks.md, Q1: the one readable copy of `RigidBodies.jl` has it off).
+    /// `‖gravity‖ ≤ MAX_GRAVITY`.
     #[serde(deserialize_with = "gravity_from_spec")]
     pub gravity: [f64; 3],
     /// Crazyflie coefficient set (thrust polynomial, inertia and damping together); quadrotors only.
     pub coefficients: Coefficients,
-    /// Waypoint acceptance radius r_tol \[m\] (reached when ‖x − w‖ < r_tol).
+    /// Waypoint acceptance radius r_tol \[m\] (reached when ‖x − w‖ < r_tol), in `(0, MAX_R_TOL]`.
     pub r_tol: f64,
     /// N, the number of waypoints including the start point (the course has N + 1 points).
     pub num_waypoints: usize,
@@ -470,7 +472,8 @@ pub struct EnvConfig {
     pub off_path_limit: f64,
     /// The episode ends when t > N · this \[s\].
     pub time_limit_per_waypoint: f64,
-    /// Time step Δt \[s\]; the time limit may last at most [`MAX_EPISODE_STEPS`] steps.
+    /// Time step Δt \[s\], at most [`MAX_DT`]; the time limit may last at most
+    /// [`MAX_EPISODE_STEPS`] steps.
     pub dt: f64,
     /// The start state.
     pub initial: InitialState,
@@ -696,10 +699,32 @@ impl EnvConfig {
         for (i, g) in self.gravity.iter().enumerate() {
             crate::error::ensure_finite(&format!("gravity[{i}]"), *g)?;
         }
-        positive_finite("r_tol", self.r_tol)?;
+        let g = self.gravity_w().norm();
+        if g > MAX_GRAVITY {
+            return Err(Error::invalid(
+                "gravity",
+                format!("{:?} (‖g‖ = {} m/s²)", self.gravity, num(g)),
+                format!("‖gravity‖ must be ≤ {MAX_GRAVITY} m/s² (about 10 g; the faithful value is 9.81)"),
+            ));
+        }
+        in_range(
+            "r_tol",
+            self.r_tol,
+            MAX_R_TOL,
+            "m",
+            "the faithful radii are 0.5 m and 1 m; a larger one \
+             reaches the targets without flying to them",
+        )?;
         positive_finite("off_path_limit", self.off_path_limit)?;
         positive_finite("time_limit_per_waypoint", self.time_limit_per_waypoint)?;
-        positive_finite("dt", self.dt)?;
+        in_range(
+            "dt",
+            self.dt,
+            MAX_DT,
+            "s",
+            "the faithful step is 0.025 s; the explicit integration of the \
+             attitude is not the model on longer steps",
+        )?;
         let steps = self.time_limit() / self.dt;
         if steps > MAX_EPISODE_STEPS as f64 {
             return Err(Error::invalid(
@@ -847,6 +872,17 @@ impl EnvConfig {
     }
 }
 
+/// Largest accepted `‖gravity‖` \[m/s²\]: about 10 g (the faithful 9.81, the Moon's 1.62 and
+/// Jupiter's 24.8 all lie inside).
+pub const MAX_GRAVITY: f64 = 100.0;
+
+/// Largest accepted acceptance radius `r_tol` \[m\]: ten times the faithful vtol2d radius (1 m;
+/// the quadrotors' is 0.5 m). A radius of the course's scale reaches the targets without flying.
+pub const MAX_R_TOL: f64 = 10.0;
+
+/// Largest accepted time step `dt` \[s\]: four times the faithful 0.025 s.
+pub const MAX_DT: f64 = 0.1;
+
 /// The most steps an episode may take, `time_limit / dt` (so that every episode, and every
 /// evaluation, ends in bounded time; the faithful 3D episode is 480 steps).
 pub const MAX_EPISODE_STEPS: usize = 10_000_000;
@@ -875,6 +911,20 @@ fn positive_finite(field: &str, v: f64) -> Result<()> {
         Ok(())
     } else {
         Err(Error::invalid(field, v, "must be a finite number > 0"))
+    }
+}
+
+/// `v` in `(0, max]` (and finite), else an error naming the field, the value and the range with
+/// `unit` and `why` the range is what it is.
+fn in_range(field: &str, v: f64, max: f64, unit: &str, why: &str) -> Result<()> {
+    if v > 0.0 && v <= max {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            num(v),
+            format!("must lie in (0, {max}] {unit} ({why})"),
+        ))
     }
 }
 

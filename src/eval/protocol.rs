@@ -223,7 +223,9 @@ pub fn run_episodes(
 /// env. `act(obs, n, actions)` gets the `n × obs_dim` observations of all `n` envs (row-major)
 /// and writes their `n × action_dim` actions; an error it returns ends the evaluation. Every
 /// buffer is allocated before the first step, so the loop itself allocates nothing (beyond what
-/// `act` does). `episodes` must be 1 to [`MAX_EPISODES`].
+/// `act` does). `episodes` must be 1 to [`MAX_EPISODES`]. When the env reports
+/// [`VecEnvironment::stop_requested`] (checked once per vector step, one atomic load) the loop
+/// ends at once with the episodes so far, fewer than `episodes`: the caller discards them.
 pub fn run_actor_episodes<F>(
     env: &mut dyn VecEnvironment,
     episodes: usize,
@@ -260,6 +262,9 @@ where
                 per_env[i].push(*s);
                 remaining -= 1;
             }
+        }
+        if env.stop_requested() {
+            break;
         }
         steps += 1;
         if steps > 100_000_000 {
@@ -298,8 +303,8 @@ pub fn optimality_gap(
     seed: u64,
     eps: &[EpisodeSummary],
 ) -> Result<Option<Gaps>> {
-    // The bound is the nominal vehicle's: with randomised mass, thrust or gravity it is not a
-    // bound for the drawn vehicles, so no gap is reported (motor lag, delay and noise only slow the
+    // The reference is the nominal vehicle's: with randomised mass, thrust or gravity it is not
+    // one for the drawn vehicles, so no gap is reported (motor lag, delay and noise only slow the
     // vehicle down and keep it valid).
     let EnvChoice::Flight(cfg) = choice else {
         return Ok(None);

@@ -81,9 +81,10 @@ pub(super) struct Run<'a> {
     pub(super) observer: &'a mut dyn TrainObserver,
 }
 
-/// The evaluation env of a run that may be asked to stop: once `stop` is set, every step ends
-/// every episode at once (an empty summary, nothing simulated), so the evaluation loop runs out
-/// of episodes within a few cheap steps; `abandoned` says so and the run discards the result.
+/// The evaluation env of a run that may be asked to stop: once `stop` is set, the step ends every
+/// episode at once (an empty summary, nothing simulated) and [`VecEnvironment::stop_requested`]
+/// ends the evaluation loop after that step, however many episodes are left; `abandoned` says so
+/// and the run discards the result.
 pub(super) struct StopOnRequest<'a> {
     pub(super) env: &'a mut dyn VecEnvironment,
     pub(super) stop: Option<&'a AtomicBool>,
@@ -123,6 +124,10 @@ impl VecEnvironment for StopOnRequest<'_> {
         } else {
             self.env.step(actions, obs, rewards, dones, truncated);
         }
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.abandoned
     }
 
     fn drain_finished(&mut self, out: &mut Vec<EpisodeSummary>) {

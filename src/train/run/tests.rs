@@ -454,6 +454,30 @@ fn an_unrestorable_environment_state_is_an_error_unless_accepted() {
     );
 }
 
+/// A stop request ends even the largest evaluation (10⁷ episodes) after one vector step: the
+/// loop asks the env, not the episode count, when to end (it used to fly 10⁷/N cheap but
+/// policy-driven steps, 10–13 s under load).
+#[test]
+fn a_stop_request_ends_a_ten_million_episode_evaluation_after_one_step() {
+    use crate::env::vec::point_mass::{PointMassConfig, PointMassVec};
+    use crate::eval::protocol::{run_actor_episodes, MAX_EPISODES};
+    let mut inner = PointMassVec::new(&PointMassConfig::default(), 4, 1);
+    let stop = AtomicBool::new(true);
+    let mut env = StopOnRequest {
+        env: &mut inner,
+        stop: Some(&stop),
+        abandoned: false,
+    };
+    let mut calls = 0;
+    let eps = run_actor_episodes(&mut env, MAX_EPISODES, |_, _, _| {
+        calls += 1;
+        Ok(())
+    })
+    .unwrap();
+    assert!(env.abandoned);
+    assert_eq!((calls, eps.len()), (1, 4));
+}
+
 /// A stop request during an evaluation abandons it (no row, the checkpoint owes it); the
 /// resumed run evaluates first and writes what an uninterrupted run writes.
 #[test]
