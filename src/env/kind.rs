@@ -30,6 +30,20 @@ impl EnvKind {
         }
     }
 
+    /// Whether it flies in the world x–z plane only (vtol2d).
+    pub fn is_planar(self) -> bool {
+        matches!(self, EnvKind::Vtol2d)
+    }
+
+    /// The vehicle's rotors: 4 for the Crazyflie, 2 for the tailsitter.
+    pub fn rotors(self) -> usize {
+        if self.is_quadrotor() {
+            4
+        } else {
+            2
+        }
+    }
+
     /// Whether the Crazyflie flies it (Quadrotor3d dynamics and observation).
     pub fn is_quadrotor(self) -> bool {
         !matches!(self, EnvKind::Vtol2d)

@@ -1,8 +1,84 @@
 //! The reward of docs/environments.md, as coded in every original environment (the paper's text differs; see
 //! `docs/environments.md`).
 
-use crate::env::config::{Phase, PhaseParams};
+use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
+
+/// Training phase of the reward (docs/environments.md, Reward; `slow_mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// `slow_mode = true`: speed band [1, 3] m/s, d_max 0.5 m, k_ω 0.01.
+    #[default]
+    Slow,
+    /// `slow_mode = false`: speed band [4, 50] m/s, d_max 1 m, k_ω 0.001, k_p and k_s divided by
+    /// `norm_way` once more.
+    Fast,
+}
+
+/// The phase constants of the reward scale `s` and the body-rate penalty (docs/environments.md, Reward).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseParams {
+    /// Speed below which `s_vmin = 10^(‖v‖ − v_min)` scales the reward down \[m/s\].
+    pub v_min: f64,
+    /// Speed above which `s_vmax = 10^(v_max − ‖v‖)` scales it down; also in `k_s = s·2·v_max·Δt/L` \[m/s\].
+    pub v_max: f64,
+    /// Path distance above which `s_gd = exp(−e + d_max)` scales it down \[m\].
+    pub d_max: f64,
+    /// Weight k_ω of the body-rate penalty.
+    pub k_omega: f64,
+}
+
+impl PhaseParams {
+    /// Slow phase: v_min 1.0, v_max 3.0, d_max 0.5, k_ω 0.01.
+    pub const SLOW: PhaseParams = PhaseParams {
+        v_min: 1.0,
+        v_max: 3.0,
+        d_max: 0.5,
+        k_omega: 0.01,
+    };
+    /// Fast phase: v_min 4.0, v_max 50.0, d_max 1.0, k_ω 0.001.
+    pub const FAST: PhaseParams = PhaseParams {
+        v_min: 4.0,
+        v_max: 50.0,
+        d_max: 1.0,
+        k_omega: 0.001,
+    };
+
+    pub(crate) fn validate(&self, field: &str) -> Result<()> {
+        for (name, v) in [
+            ("v_min", self.v_min),
+            ("v_max", self.v_max),
+            ("d_max", self.d_max),
+            ("k_omega", self.k_omega),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::invalid(
+                    format!("{field}.{name}"),
+                    v,
+                    "must be a finite number >= 0",
+                ));
+            }
+        }
+        if self.v_max <= 0.0 {
+            return Err(Error::invalid(
+                format!("{field}.v_max"),
+                self.v_max,
+                "must be > 0",
+            ));
+        }
+        if self.v_min > self.v_max {
+            return Err(Error::invalid(
+                format!("{field}.v_min"),
+                self.v_min,
+                format!("must be <= {field}.v_max = {}", self.v_max),
+            ));
+        }
+        Ok(())
+    }
+}
 
 /// Weight of the progress term, `k_p = 5·s` (slow) or `5·s / L` (fast).
 pub const K_PROGRESS: f64 = 5.0;

@@ -421,7 +421,7 @@ impl Motor {
     }
 
     fn validate(&self, kind: EnvKind) -> Result<()> {
-        let rotors = if kind == EnvKind::Vtol2d { 2 } else { 4 };
+        let rotors = kind.rotors();
         if kind == EnvKind::Vtol2d {
             if self.acts_on == MotorInput::Pwm {
                 return Err(Error::invalid(

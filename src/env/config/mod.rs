@@ -30,94 +30,26 @@
 //! position = [0.0, 0.0, 0.0]   # or "first_waypoint"
 //! ```
 
+mod course;
+
 use crate::env::kind::EnvKind;
 use crate::env::perturb::config::{Delay, Motor, Noise, Randomize};
 use crate::env::reference_starts::ReferenceStarts;
 use crate::env::reward::WaypointBonus;
+pub use crate::env::reward::{Phase, PhaseParams};
 use crate::error::{Error, Result};
 use crate::io::number_text::num;
 use crate::sim::integrate::{RotationCoefficients, GRAVITY_W};
 use crate::sim::params::Coefficients;
-use crate::sim::path::{office_track, Increment, WaypointGenerator, OFFICE_TARGETS};
-use crate::{Mat3, Vec3};
+use crate::sim::path::{office_track, OFFICE_TARGETS};
+use crate::Vec3;
+use course::IDENTITY;
+pub use course::{
+    GeneratorKind, InitialState, NamedStart, RangeSpec, StartPosition, WaypointConfig, WaypointSource,
+    VTOL2D_ROTATION,
+};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
-
-/// Training phase of the reward (docs/environments.md, Reward; `slow_mode`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-#[serde(rename_all = "snake_case")]
-pub enum Phase {
-    /// `slow_mode = true`: speed band [1, 3] m/s, d_max 0.5 m, k_ω 0.01.
-    #[default]
-    Slow,
-    /// `slow_mode = false`: speed band [4, 50] m/s, d_max 1 m, k_ω 0.001, k_p and k_s divided by
-    /// `norm_way` once more.
-    Fast,
-}
-
-/// The phase constants of the reward scale `s` and the body-rate penalty (docs/environments.md, Reward).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PhaseParams {
-    /// Speed below which `s_vmin = 10^(‖v‖ − v_min)` scales the reward down \[m/s\].
-    pub v_min: f64,
-    /// Speed above which `s_vmax = 10^(v_max − ‖v‖)` scales it down; also in `k_s = s·2·v_max·Δt/L` \[m/s\].
-    pub v_max: f64,
-    /// Path distance above which `s_gd = exp(−e + d_max)` scales it down \[m\].
-    pub d_max: f64,
-    /// Weight k_ω of the body-rate penalty.
-    pub k_omega: f64,
-}
-
-impl PhaseParams {
-    /// Slow phase: v_min 1.0, v_max 3.0, d_max 0.5, k_ω 0.01.
-    pub const SLOW: PhaseParams = PhaseParams {
-        v_min: 1.0,
-        v_max: 3.0,
-        d_max: 0.5,
-        k_omega: 0.01,
-    };
-    /// Fast phase: v_min 4.0, v_max 50.0, d_max 1.0, k_ω 0.001.
-    pub const FAST: PhaseParams = PhaseParams {
-        v_min: 4.0,
-        v_max: 50.0,
-        d_max: 1.0,
-        k_omega: 0.001,
-    };
-
-    fn validate(&self, field: &str) -> Result<()> {
-        for (name, v) in [
-            ("v_min", self.v_min),
-            ("v_max", self.v_max),
-            ("d_max", self.d_max),
-            ("k_omega", self.k_omega),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::invalid(
-                    format!("{field}.{name}"),
-                    v,
-                    "must be a finite number >= 0",
-                ));
-            }
-        }
-        if self.v_max <= 0.0 {
-            return Err(Error::invalid(
-                format!("{field}.v_max"),
-                self.v_max,
-                "must be > 0",
-            ));
-        }
-        if self.v_min > self.v_max {
-            return Err(Error::invalid(
-                format!("{field}.v_min"),
-                self.v_min,
-                format!("must be <= {field}.v_max = {}", self.v_max),
-            ));
-        }
-        Ok(())
-    }
-}
 
 /// What the observation entries 19–21 (3D) / 10–11 (2D), "next waypoint → the one after",
 /// hold once the last waypoint has been reached (docs/environments.md, Observation).
@@ -170,258 +102,6 @@ impl VelocityFrame {
             VelocityFrame::Body => "body",
             VelocityFrame::World => "world",
         }
-    }
-}
-
-/// Named waypoint sources (docs/paths.md, docs/environments.md).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum GeneratorKind {
-    /// `generate_trajectory` 3D: increments (U(−3,3), U(−3,3), U(0.5,3)).
-    Spatial,
-    /// `generate_trajectory_2D`: increments (U(−7,7), 0, U(1.5,7)), y = 0 (the 2D default).
-    Planar,
-    /// Utils 15bd1f0 2D `generate_trajectory`: increments U(1.5,7) in x and z, y = 0.
-    PlanarForward,
-    /// `generate_straight_trajectory` (office-like, horizontal): start (11, 3, 0.4),
-    /// increments (U(−8,0), U(−4,4), 0).
-    Horizontal,
-    /// No preset: `start`, `x`, `y`, `z` and `flatten_y` must all be given.
-    Custom,
-    /// A fixed list `points` of N + 1 points (the office track is one).
-    Fixed,
-}
-
-/// One coordinate increment of a generator: `[lo, hi]` (uniform) or a number (constant).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum RangeSpec {
-    /// `w_i = w_{i−1} + U(lo, hi)`.
-    Uniform([f64; 2]),
-    /// `w_i = w_{i−1} + c`.
-    Constant(f64),
-}
-
-impl From<RangeSpec> for Increment {
-    fn from(r: RangeSpec) -> Increment {
-        match r {
-            RangeSpec::Uniform([lo, hi]) => Increment::Uniform { lo, hi },
-            RangeSpec::Constant(c) => Increment::Constant(c),
-        }
-    }
-}
-
-impl From<Increment> for RangeSpec {
-    fn from(i: Increment) -> RangeSpec {
-        match i {
-            Increment::Uniform { lo, hi } => RangeSpec::Uniform([lo, hi]),
-            Increment::Constant(c) => RangeSpec::Constant(c),
-        }
-    }
-}
-
-/// Where the waypoints of each episode come from.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WaypointConfig {
-    /// The preset (or `custom` / `fixed`).
-    pub generator: GeneratorKind,
-    /// Override of the first point (generators only).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub start: Option<[f64; 3]>,
-    /// Override of the x increment.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub x: Option<RangeSpec>,
-    /// Override of the y increment.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub y: Option<RangeSpec>,
-    /// Override of the z increment.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub z: Option<RangeSpec>,
-    /// Override of "set y = 0 after drawing".
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub flatten_y: Option<bool>,
-    /// The N + 1 points of `generator = "fixed"` (the last one is the dummy point).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub points: Option<Vec<[f64; 3]>>,
-}
-
-impl WaypointConfig {
-    /// A preset generator without overrides.
-    pub fn preset(generator: GeneratorKind) -> Self {
-        WaypointConfig {
-            generator,
-            start: None,
-            x: None,
-            y: None,
-            z: None,
-            flatten_y: None,
-            points: None,
-        }
-    }
-
-    /// A fixed list of N + 1 points.
-    pub fn fixed(points: &[Vec3]) -> Self {
-        WaypointConfig {
-            points: Some(points.iter().map(|p| [p.x, p.y, p.z]).collect()),
-            ..Self::preset(GeneratorKind::Fixed)
-        }
-    }
-
-    /// The resolved source: a generator (preset plus overrides) or the fixed points.
-    pub fn resolve(&self) -> Result<WaypointSource> {
-        let base = match self.generator {
-            GeneratorKind::Spatial => Some(WaypointGenerator::spatial()),
-            GeneratorKind::Planar => Some(WaypointGenerator::planar()),
-            GeneratorKind::PlanarForward => Some(WaypointGenerator::planar_forward()),
-            GeneratorKind::Horizontal => Some(WaypointGenerator::horizontal()),
-            GeneratorKind::Custom => None,
-            GeneratorKind::Fixed => {
-                for (name, given) in [
-                    ("start", self.start.is_some()),
-                    ("x", self.x.is_some()),
-                    ("y", self.y.is_some()),
-                    ("z", self.z.is_some()),
-                    ("flatten_y", self.flatten_y.is_some()),
-                ] {
-                    if given {
-                        return Err(Error::invalid(
-                            format!("waypoints.{name}"),
-                            "given",
-                            "is a generator setting; not allowed with generator = \"fixed\"",
-                        ));
-                    }
-                }
-                let pts = self.points.as_ref().ok_or_else(|| {
-                    Error::invalid(
-                        "waypoints.points",
-                        "missing",
-                        "generator = \"fixed\" needs points = [[x, y, z], ...] (N + 1 points)",
-                    )
-                })?;
-                return Ok(WaypointSource::Fixed(
-                    pts.iter().map(|p| Vec3::from(*p)).collect(),
-                ));
-            }
-        };
-        if self.points.is_some() {
-            return Err(Error::invalid(
-                "waypoints.points",
-                "given",
-                "only allowed with generator = \"fixed\"",
-            ));
-        }
-        let g = match base {
-            Some(mut g) => {
-                if let Some(s) = self.start {
-                    g.start = s;
-                }
-                for (axis, r) in [self.x, self.y, self.z].into_iter().enumerate() {
-                    if let Some(r) = r {
-                        g.increments[axis] = r.into();
-                    }
-                }
-                if let Some(f) = self.flatten_y {
-                    g.flatten_y = f;
-                }
-                g
-            }
-            None => {
-                let need = |name: &str| {
-                    Error::invalid(
-                        format!("waypoints.{name}"),
-                        "missing",
-                        "generator = \"custom\" needs start, x, y, z and flatten_y",
-                    )
-                };
-                WaypointGenerator {
-                    start: self.start.ok_or_else(|| need("start"))?,
-                    increments: [
-                        self.x.ok_or_else(|| need("x"))?.into(),
-                        self.y.ok_or_else(|| need("y"))?.into(),
-                        self.z.ok_or_else(|| need("z"))?.into(),
-                    ],
-                    flatten_y: self.flatten_y.ok_or_else(|| need("flatten_y"))?,
-                }
-            }
-        };
-        g.validate("waypoints")?;
-        let can_move = g.increments.iter().enumerate().any(|(axis, inc)| {
-            let flattened = axis == 1 && g.flatten_y;
-            !flattened
-                && match *inc {
-                    Increment::Uniform { lo, hi } => lo != 0.0 || hi != 0.0,
-                    Increment::Constant(c) => c != 0.0,
-                }
-        });
-        if !can_move {
-            return Err(Error::invalid(
-                "waypoints",
-                "all increments 0",
-                "at least one coordinate increment must be non-zero (equal consecutive waypoints \
-                 make a zero-length segment)",
-            ));
-        }
-        Ok(WaypointSource::Generator(g))
-    }
-}
-
-/// Resolved waypoint source.
-#[derive(Debug, Clone, PartialEq)]
-pub enum WaypointSource {
-    /// Drawn anew at every reset.
-    Generator(WaypointGenerator),
-    /// The same N + 1 points at every reset.
-    Fixed(Vec<Vec3>),
-}
-
-/// The named start position.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum NamedStart {
-    /// Start at the first waypoint (the office reset `x_W = waypoints[1]`).
-    FirstWaypoint,
-}
-
-/// Initial position: a point or the first waypoint.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum StartPosition {
-    /// A fixed point in W \[m\] (3D and 2D resets: the origin).
-    Point([f64; 3]),
-    /// A named position.
-    Named(NamedStart),
-}
-
-/// The state every episode starts from (docs/environments.md, Reset); t = 0.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct InitialState {
-    /// Start position.
-    pub position: StartPosition,
-    /// Attitude `R_W` as rows (columns are the body axes in W). Must be a rotation (to 1e-9).
-    pub rotation: [[f64; 3]; 3],
-    /// Body velocity `v_B` \[m/s\].
-    #[serde(default)]
-    pub velocity_b: [f64; 3],
-    /// Body rate `ω_B` \[rad/s\].
-    #[serde(default)]
-    pub omega_b: [f64; 3],
-}
-
-/// The 2D reset attitude `RotZ(−π/2)·RotY(−π/2)·RotX(π)` as its exact matrix
-/// `[0 −1 0; 0 0 −1; 1 0 0]`: body x (thrust) → world +z, body y → world −x, body z → world −y.
-pub const VTOL2D_ROTATION: [[f64; 3]; 3] = [[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]];
-
-const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-
-impl InitialState {
-    /// The rotation as a matrix.
-    pub fn rotation_matrix(&self) -> Mat3 {
-        let r = &self.rotation;
-        Mat3::new(
-            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
-        )
     }
 }
 
@@ -754,19 +434,8 @@ impl EnvConfig {
                 "must be 2 (the original) or 3",
             ));
         }
-        if self.lookahead_targets == 3 && self.env == EnvKind::Vtol2d {
-            return Err(Error::invalid(
-                "lookahead_targets",
-                self.lookahead_targets,
-                "3 is for the quadrotor envs (quadrotor3d, office); vtol2d shows 2 targets",
-            ));
-        }
-        if self.velocity_frame == VelocityFrame::World && self.env == EnvKind::Vtol2d {
-            return Err(Error::invalid(
-                "velocity_frame",
-                "\"world\"",
-                "\"world\" is for the quadrotor envs (quadrotor3d, office); vtol2d observes \"body\"",
-            ));
+        if self.env.is_planar() {
+            self.check_planar()?;
         }
         if !(2..=100_000).contains(&self.num_waypoints) {
             return Err(Error::invalid(
@@ -788,32 +457,13 @@ impl EnvConfig {
                     ));
                 }
                 crate::sim::path::check_waypoints("waypoints.points", &points)?;
-                if self.env == EnvKind::Vtol2d {
-                    check_planar("waypoints.points", &points)?;
-                }
             }
-            WaypointSource::Generator(g) => {
-                if self.env == EnvKind::Vtol2d && !(g.flatten_y && g.start[1] == 0.0) {
-                    return Err(Error::invalid(
-                        "waypoints.flatten_y",
-                        g.flatten_y,
-                        "vtol2d flies in the x–z plane: the generator must set y = 0 (flatten_y = true, \
-                         start y = 0)",
-                    ));
-                }
-            }
+            WaypointSource::Generator(_) => {}
         }
         let init = &self.initial;
         if let StartPosition::Point(p) = init.position {
             for (i, v) in p.iter().enumerate() {
                 crate::error::ensure_finite(&format!("initial.position[{i}]"), *v)?;
-            }
-            if self.env == EnvKind::Vtol2d && p[1] != 0.0 {
-                return Err(Error::invalid(
-                    "initial.position[1]",
-                    p[1],
-                    "vtol2d flies in the x–z plane: y must be 0",
-                ));
             }
         }
         for (i, v) in init.velocity_b.iter().enumerate() {
@@ -887,23 +537,63 @@ pub const MAX_DT: f64 = 0.1;
 /// evaluation, ends in bounded time; the faithful 3D episode is 480 steps).
 pub const MAX_EPISODE_STEPS: usize = 10_000_000;
 
+impl EnvConfig {
+    /// The rules of a planar kind (vtol2d), all in one place: it flies in the world x–z plane
+    /// (every fixed waypoint, a generator's course and the start have y = 0), shows 2 targets
+    /// ahead and observes the body-frame velocity.
+    fn check_planar(&self) -> Result<()> {
+        if self.lookahead_targets == 3 {
+            return Err(Error::invalid(
+                "lookahead_targets",
+                self.lookahead_targets,
+                "3 is for the quadrotor envs (quadrotor3d, office); vtol2d shows 2 targets",
+            ));
+        }
+        if self.velocity_frame == VelocityFrame::World {
+            return Err(Error::invalid(
+                "velocity_frame",
+                "\"world\"",
+                "\"world\" is for the quadrotor envs (quadrotor3d, office); vtol2d observes \"body\"",
+            ));
+        }
+        match self.waypoints.resolve()? {
+            WaypointSource::Fixed(points) => {
+                if let Some((i, p)) = points.iter().enumerate().find(|(_, p)| p.y != 0.0) {
+                    return Err(Error::invalid(
+                        format!("waypoints.points[{i}][1]"),
+                        p.y,
+                        "vtol2d flies in the x–z plane: every waypoint needs y = 0",
+                    ));
+                }
+            }
+            WaypointSource::Generator(g) => {
+                if !(g.flatten_y && g.start[1] == 0.0) {
+                    return Err(Error::invalid(
+                        "waypoints.flatten_y",
+                        g.flatten_y,
+                        "vtol2d flies in the x–z plane: the generator must set y = 0 (flatten_y = true, \
+                         start y = 0)",
+                    ));
+                }
+            }
+        }
+        if let StartPosition::Point(p) = self.initial.position {
+            if p[1] != 0.0 {
+                return Err(Error::invalid(
+                    "initial.position[1]",
+                    p[1],
+                    "vtol2d flies in the x–z plane: y must be 0",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 impl Default for EnvConfig {
     fn default() -> Self {
         Self::quadrotor3d()
     }
-}
-
-fn check_planar(field: &str, points: &[Vec3]) -> Result<()> {
-    for (i, p) in points.iter().enumerate() {
-        if p.y != 0.0 {
-            return Err(Error::invalid(
-                format!("{field}[{i}][1]"),
-                p.y,
-                "vtol2d flies in the x–z plane: every waypoint needs y = 0",
-            ));
-        }
-    }
-    Ok(())
 }
 
 fn positive_finite(field: &str, v: f64) -> Result<()> {
@@ -951,6 +641,7 @@ pub(crate) fn merge(base: &mut toml::Value, patch: toml::Value) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::path::Increment;
 
     #[test]
     fn defaults_validate() {
