@@ -397,6 +397,51 @@ impl Default for EvalConfig {
     }
 }
 
+/// The TOML of `path` (a table) with its `extends` chain merged in (see
+/// [`TrainConfig::from_toml_file`]); `seen` holds the files already on the chain, to refuse a
+/// cycle.
+fn resolve_extends(path: &Path, seen: &mut Vec<PathBuf>) -> Result<toml::Value> {
+    let parse = |message: String| Error::Parse {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let mut table: toml::Table = toml::from_str(&text).map_err(|e| parse(e.to_string()))?;
+    let Some(base) = table.remove("extends") else {
+        return Ok(toml::Value::Table(table));
+    };
+    let toml::Value::String(rel) = base else {
+        return Err(Error::invalid(
+            format!("extends (in {})", path.display()),
+            base,
+            "must be the path of a config file, relative to this one",
+        ));
+    };
+    let base_path = path.parent().unwrap_or(Path::new("")).join(&rel);
+    let here = std::fs::canonicalize(path).map_err(|e| Error::io(path, e))?;
+    seen.push(here);
+    let key = std::fs::canonicalize(&base_path).map_err(|e| {
+        parse(format!(
+            "extends = {rel:?}: cannot read {}: {e}",
+            base_path.display()
+        ))
+    })?;
+    if let Some(start) = seen.iter().position(|p| *p == key) {
+        let chain: Vec<String> = seen[start..]
+            .iter()
+            .chain([&key])
+            .map(|p| p.display().to_string())
+            .collect();
+        return Err(parse(format!(
+            "extends makes a cycle: {}",
+            chain.join(" → ")
+        )));
+    }
+    let mut merged = resolve_extends(&base_path, seen)?;
+    crate::env::config::merge(&mut merged, toml::Value::Table(table));
+    Ok(merged)
+}
+
 pub(crate) fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
     if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(())
@@ -482,9 +527,22 @@ impl TrainConfig {
         }
     }
 
-    /// Read, parse and validate a TOML file.
+    /// Read, parse and validate a TOML file. A file may start from another one with
+    /// `extends = "PATH"` (relative to the file; the named file may extend another in turn): the
+    /// base's tables are merged key by key with this file's, whose arrays and values replace the
+    /// base's (the rule of an `[env]` overlay). The result is the config the run uses and its
+    /// checkpoint embeds; a missing base, a cycle or an `extends` that is not a string is an error
+    /// naming the files.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        if !toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.contains_key("extends")) {
+            return Self::from_toml_str(&text, path);
+        }
+        let resolved = resolve_extends(path, &mut Vec::new())?;
+        let text = toml::to_string(&resolved).map_err(|e| Error::Parse {
+            path: path.to_path_buf(),
+            message: format!("cannot write the config resolved from its extends chain: {e}"),
+        })?;
         Self::from_toml_str(&text, path)
     }
 
@@ -958,5 +1016,88 @@ mod tests {
         c.train.init_from = Some("runs/x/checkpoint.safetensors".into());
         let back = parse(&c.to_toml_string().unwrap()).unwrap();
         assert_eq!(back, c);
+    }
+
+    /// Files for an `extends` test in a fresh directory: (name, text) pairs.
+    fn config_files(test: &str, files: &[(&str, &str)]) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("flyonic-extends-{test}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        for (name, text) in files {
+            let p = dir.join(name);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(p, text).unwrap();
+        }
+        dir
+    }
+
+    #[test]
+    fn extends_merges_tables_and_replaces_values_along_a_chain() {
+        let dir = config_files(
+            "chain",
+            &[
+                (
+                    "recipes/base.toml",
+                    "seed = 3\n[env]\nenv = \"quadrotor3d\"\nphase = \"slow\"\noff_path_limit = 1.0\n\
+                     [policy]\nhidden = [64, 64]\n[ppo]\nlr = 1e-4\ngamma = 0.99\n",
+                ),
+                (
+                    "recipes/mid.toml",
+                    "extends = \"base.toml\"\n[ppo]\nlr = 3e-4\n",
+                ),
+                (
+                    "experiments/top.toml",
+                    "extends = \"../recipes/mid.toml\"\n[env]\nphase = \"fast\"\n[policy]\nhidden = [32]\n",
+                ),
+            ],
+        );
+        let c = TrainConfig::from_toml_file(&dir.join("experiments/top.toml")).unwrap();
+        assert_eq!(c.seed, 3);
+        assert_eq!(c.env["env"].as_str(), Some("quadrotor3d"));
+        assert_eq!(c.env["phase"].as_str(), Some("fast"));
+        assert_eq!(c.env["off_path_limit"].as_float(), Some(1.0));
+        assert_eq!(c.policy.hidden, vec![32], "an array replaces the base's");
+        assert_eq!((c.ppo.lr, c.ppo.gamma), (3e-4, 0.99));
+        // The resolved config is what a checkpoint embeds: no `extends` left in it.
+        let written = c.to_toml_string().unwrap();
+        assert!(!written.contains("extends"), "{written}");
+        assert_eq!(parse(&written).unwrap(), c);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn extends_refuses_a_missing_base_a_cycle_and_a_non_string() {
+        let dir = config_files(
+            "errors",
+            &[
+                ("missing.toml", "extends = \"nowhere.toml\"\n"),
+                ("a.toml", "extends = \"b.toml\"\n"),
+                ("b.toml", "extends = \"a.toml\"\n"),
+                ("self.toml", "extends = \"self.toml\"\n"),
+                ("number.toml", "extends = 3\n"),
+            ],
+        );
+        let err = |name: &str| {
+            TrainConfig::from_toml_file(&dir.join(name))
+                .unwrap_err()
+                .to_string()
+        };
+        let e = err("missing.toml");
+        assert!(
+            e.contains("missing.toml") && e.contains("nowhere.toml"),
+            "{e}"
+        );
+        let e = err("a.toml");
+        assert!(
+            e.contains("cycle") && e.contains("a.toml") && e.contains("b.toml"),
+            "{e}"
+        );
+        let e = err("self.toml");
+        assert!(e.contains("cycle") && e.contains("self.toml"), "{e}");
+        let e = err("number.toml");
+        assert!(
+            e.contains("extends") && e.contains("number.toml"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(dir).unwrap();
     }
 }
