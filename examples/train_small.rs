@@ -2,7 +2,7 @@
 //!
 //! ```sh
 //! cargo run --release --example train_small                  # the toy point mass, a few seconds
-//! cargo run --release --example train_small -- configs/quickstart.toml runs/from_rust
+//! cargo run --release --example train_small -- configs/recipes/quickstart.toml runs/from_rust
 //! ```
 //!
 //! `flyonic::train::train` is what `flyonic train` runs: it writes checkpoints, `train.csv`,
@@ -31,10 +31,10 @@ fn main() -> flyonic::Result<()> {
     let mut args = std::env::args().skip(1);
     let cfg = match args.next() {
         Some(path) => TrainConfig::from_toml_file(Path::new(&path))?,
-        // configs/point_mass.toml: a 1-D point mass that learns to reach its target in seconds.
+        // configs/recipes/point_mass.toml: a 1-D point mass that learns to reach its target in seconds.
         None => TrainConfig::from_toml_str(
-            include_str!("../configs/point_mass.toml"),
-            Path::new("configs/point_mass.toml"),
+            include_str!("../configs/recipes/point_mass.toml"),
+            Path::new("configs/recipes/point_mass.toml"),
         )?,
     };
     let out = args

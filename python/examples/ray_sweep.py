@@ -5,8 +5,8 @@ checkpoint.safetensors, train.csv, eval.csv, plots/), kept after the sweep; ever
 metrics are reported to Tune as they are written, and the final report carries the run directory
 as a Tune checkpoint.
 
-    python python/examples/ray_sweep.py                       # 2 seeds of configs/point_mass.toml, local Ray
-    python python/examples/ray_sweep.py --config configs/quadrotor3d_slow.toml --trials 4 --lr 3e-4 1e-4
+    python python/examples/ray_sweep.py                       # 2 seeds of configs/recipes/point_mass.toml, local Ray
+    python python/examples/ray_sweep.py --config configs/paper/quadrotor3d_slow.toml --trials 4 --lr 3e-4 1e-4
     python python/examples/ray_sweep.py --address auto        # on a running cluster (`ray start --head`)
 
 On a cluster, OUT must be a directory every node can write (a shared file system), or pass

@@ -20,7 +20,7 @@ def train(
 ) -> Dict[str, Any]:
     """Train (or resume) a run, as ``flyonic train CONFIG --out OUT [--resume]`` does.
 
-    ``config``: a path to a training config (``configs/*.toml``), TOML text, or a dict of the same
+    ``config``: a path to a training config (``configs/*/*.toml``), TOML text, or a dict of the same
     tables (``{"env": {"env": "quadrotor3d"}, "ppo": {...}, ...}``). ``out``: the run directory
     (default ``runs/<config file name>`` for a path; required otherwise); it receives
     ``config.toml``, ``checkpoint.safetensors``, ``train.csv``, ``eval.csv`` and ``plots/``.

@@ -78,7 +78,7 @@ def faithful_checkpoint():
     """A faithful 3D checkpoint after one PPO update (logσ head, raw actions, no obs_norm)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "faithful"
-        cargo("run", "--release", "--quiet", "--", "train", "configs/quadrotor3d_slow.toml",
+        cargo("run", "--release", "--quiet", "--", "train", "configs/paper/quadrotor3d_slow.toml",
               "--steps", "1024", "--out", str(out), "--quiet")
         yield out / "checkpoint.safetensors"
 

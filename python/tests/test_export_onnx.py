@@ -22,7 +22,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 CHECKPOINTS = [
     "results/quadrotor3d_slow_improved/checkpoint.safetensors",  # normalisation, tanh squash
-    "results/vtol2d_slow_improved/checkpoint.safetensors",
+    "tests/data/vtol2d_slow_improved.safetensors",
     "results/paper/vtol2d_slow/checkpoint.safetensors",  # faithful: no normalisation, no squash
 ]
 

@@ -22,7 +22,7 @@ def test_two_trial_sweep(tmp_path):
     )
     assert p.returncode == 0, p.stdout + p.stderr
     runs = sorted(d.name for d in out.iterdir() if d.name != "tune")
-    assert runs == ["seed7_lr0.003", "seed8_lr0.003"]  # configs/point_mass.toml: seed 7, lr 3e-3
+    assert runs == ["seed7_lr0.003", "seed8_lr0.003"]  # configs/recipes/point_mass.toml: seed 7, lr 3e-3
     for r in runs:
         d = out / r
         assert (d / "checkpoint.safetensors").exists() and (d / "config.toml").exists()

@@ -1,6 +1,6 @@
 """`flyonic train` writes TensorBoard event files that TensorBoard itself reads back.
 
-Runs the built command-line binary on configs/point_mass.toml (a few seconds). The binary is
+Runs the built command-line binary on configs/recipes/point_mass.toml (a few seconds). The binary is
 found as `$FLYONIC_BIN`, else `target/release/flyonic` or `target/debug/flyonic` of the
 repository, else built and run with `cargo run --release --quiet --`. Skipped when the
 `tensorboard` package is not importable (`pip install tensorboard`).
@@ -31,7 +31,7 @@ def read_csv(path):
 def test_train_writes_events_readable_by_tensorboard(tmp_path):
     out = tmp_path / "run"
     done = subprocess.run(
-        [flyonic_bin()] + ["train", "configs/point_mass.toml", "--out", str(out), "--quiet"],
+        [flyonic_bin()] + ["train", "configs/recipes/point_mass.toml", "--out", str(out), "--quiet"],
         cwd=ROOT,
         capture_output=True,
         text=True,

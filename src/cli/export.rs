@@ -22,7 +22,7 @@ enum Format {
 #[command(after_help = "\
 Examples:
   flyonic export results/quadrotor3d_slow_improved/checkpoint.safetensors --format c --out policy_c/
-  flyonic export results/vtol2d_slow_improved/checkpoint.safetensors --format onnx --out vtol2d.onnx
+  flyonic export tests/data/vtol2d_slow_improved.safetensors --format onnx --out vtol2d.onnx
   flyonic export POLICY --format onnx --out p.onnx --check-obs obs.csv > actions.csv
 
 The exported function is `flyonic eval --deterministic`'s: observation normalisation (if trained

@@ -24,7 +24,7 @@ Examples:
   flyonic fly --controller runs/quickstart/checkpoint.safetensors --deterministic --out runs/policy
                                                     (a trained checkpoint, flown in its own env)
   flyonic fly --controller runs/quickstart/checkpoint.safetensors --env office --out runs/policy-office
-  flyonic fly --controller results/office_generalisation_min_time_stage5/checkpoint.safetensors \
+  flyonic fly --controller results/office_generalisation_one_run_world_velocity/checkpoint.safetensors \
       --reference tests/data/office_min_time_lap.csv --out runs/splits
                                                     (split times against the minimum-time lap)
 

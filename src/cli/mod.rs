@@ -14,6 +14,7 @@ mod pid;
 mod plan;
 mod progress;
 mod replay;
+mod results;
 mod train;
 mod view;
 
@@ -24,14 +25,14 @@ mod view;
 ///                                                  after ~5 min on 2 cores; Ctrl-C when satisfied
 ///   flyonic eval runs/quickstart/checkpoint.safetensors
 ///   flyonic fly --controller runs/quickstart/checkpoint.safetensors --deterministic --out runs/fly
-///   flyonic train configs/quadrotor3d_slow.toml    the faithful paper setup (40 M vector steps, ~3 h)
-///   flyonic train configs/quadrotor3d_fast.toml    then the fast phase, starting from the slow checkpoint
+///   flyonic train configs/paper/quadrotor3d_slow.toml    the faithful paper setup (40 M vector steps, ~3 h)
+///   flyonic train configs/paper/quadrotor3d_fast.toml    then the fast phase, starting from the slow checkpoint
 ///   flyonic fly --env quadrotor3d --controller hover --out runs/hover     (CSV, JSON, SVG plot)
 ///   flyonic plan office                            the point-mass lower bound on the lap (2.600 s)
 ///   flyonic replay validation/*.json               check the physics against the reference cases
 ///   flyonic bench                                  measure simulator and training speed
 ///
-/// Configs for every phase are in configs/; the equations, options and quirks in docs/.
+/// Configs are in configs/ (paper/: the original's, recipes/: one per result, experiments/); the equations, options and quirks in docs/.
 /// Trained policies with their numbers (e.g. the office track in 3.18 s, the paper's PPO 3.61 s)
 /// are in results/ (results/README.md). `flyonic <command> --help` explains each command.
 #[derive(Parser)]
@@ -51,7 +52,7 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Fly one episode with a simple controller or a trained policy; write trajectory and plots.
     Fly(fly::FlyArgs),
-    /// Train a PPO policy from a TOML config (default: the quick 3D recipe, configs/quickstart.toml).
+    /// Train a PPO policy from a TOML config (default: the quick 3D recipe, configs/recipes/quickstart.toml).
     Train(train::TrainArgs),
     /// Evaluate a trained policy with the paper's metrics.
     Eval(eval::EvalArgs),
@@ -61,6 +62,10 @@ enum Command {
     Plan(plan::PlanArgs),
     /// Write a self-contained HTML page that shows flights in 3D (play, scrub, telemetry).
     View(view::ViewArgs),
+    /// Check (or --write) the results tables of README.md and results/README.md against results/index.toml.
+    Results(results::ResultsArgs),
+    /// Train a shipped result's recipe from scratch and evaluate it beside the shipped numbers.
+    Reproduce(results::ReproduceArgs),
     /// Random search of PID gains for speed on the office track (docs/controller.md).
     #[command(hide = true)]
     TunePid(pid::TuneArgs),
@@ -80,6 +85,8 @@ pub fn main() -> ExitCode {
         Command::Export(a) => export::run(a),
         Command::View(a) => view::run(a),
         Command::Plan(a) => plan::run(a),
+        Command::Results(a) => results::run(a),
+        Command::Reproduce(a) => results::reproduce(a),
         Command::TunePid(a) => pid::tune(a),
     };
     match result {

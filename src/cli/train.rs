@@ -14,12 +14,12 @@ use std::sync::Arc;
 #[derive(clap::Args)]
 #[command(after_help = "\
 Examples:
-  flyonic train                                    # quick default: configs/quickstart.toml
-  flyonic train configs/quadrotor3d_slow.toml      # the faithful paper setup, 40 M vector steps
-  flyonic train configs/vtol2d_slow.toml --out runs/vtol2d_slow
-  flyonic train configs/quadrotor3d_slow.toml --resume           # continue after Ctrl-C
-  flyonic train configs/quadrotor3d_fast.toml                    # curriculum: starts from train.init_from
-  flyonic train configs/vtol2d_curriculum.toml     # slow then fast phase in one run
+  flyonic train                                    # quick default: configs/recipes/quickstart.toml
+  flyonic train configs/paper/quadrotor3d_slow.toml      # the faithful paper setup, 40 M vector steps
+  flyonic train configs/paper/vtol2d_slow.toml --out runs/vtol2d_slow
+  flyonic train configs/paper/quadrotor3d_slow.toml --resume           # continue after Ctrl-C
+  flyonic train configs/paper/quadrotor3d_fast.toml                    # curriculum: starts from train.init_from
+  flyonic train configs/paper/vtol2d_curriculum.toml     # slow then fast phase in one run
 
 A config may hold a curriculum: [[curriculum.phase]] entries, each with env/reward overrides
 (env = { phase = \"fast\", fast = { v_min = 5.0 } }), optional ppo = { lr, entropy_weight } and an
@@ -37,9 +37,9 @@ a checkpoint, prints the command that continues the run and exits with status 13
 at once (status 130, the last checkpoint stays). --resume continues exactly. One run at a time per
 output directory: a second is refused while OUT/.lock is held.")]
 pub struct TrainArgs {
-    /// Training config (TOML). Default: the built-in quick recipe configs/quickstart.toml (the 3D
+    /// Training config (TOML). Default: the built-in quick recipe configs/recipes/quickstart.toml (the 3D
     /// slow phase that flies within minutes); the faithful paper setup is
-    /// configs/quadrotor3d_slow.toml.
+    /// configs/paper/quadrotor3d_slow.toml.
     #[arg(value_name = "CONFIG")]
     config: Option<PathBuf>,
     /// Output directory (default: runs/<config file name>).

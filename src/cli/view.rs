@@ -10,7 +10,7 @@ use std::process::ExitCode;
 #[derive(clap::Args)]
 #[command(after_help = "\
 Examples:
-  flyonic view results/office_fast_time_penalty/fly_final/trajectory.json
+  flyonic view results/office_fast_min_time_stage6/fly_final/trajectory.json
   flyonic view runs/a/trajectory.json runs/b/trajectory.json --label policy-a --label policy-b --out ab.html
   flyonic view runs/office/trajectory.json --reference lap.csv      (a time-optimal lap, dashed)
 

@@ -47,18 +47,18 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The built-in default run of `flyonic train` without a CONFIG: the quick 3D slow-phase recipe
-/// `configs/quickstart.toml` (flies within minutes; see docs/training.md). The per-key defaults of
-/// [`TrainConfig`] stay the faithful setup (`configs/quadrotor3d_slow.toml`).
+/// `configs/recipes/quickstart.toml` (flies within minutes; see docs/training.md). The per-key defaults of
+/// [`TrainConfig`] stay the faithful setup (`configs/paper/quadrotor3d_slow.toml`).
 pub const DEFAULT_CONFIG_TOML: &str =
-    include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/quickstart.toml"));
+    include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/recipes/quickstart.toml"));
 
 /// What `flyonic train` prints when it runs the built-in default: the recipe and when it is
 /// expected to fly (measured, docs/training.md "The quick default").
-pub const BUILTIN_NOTE: &str = "built-in quick recipe (configs/quickstart.toml): the 3D quadrotor, \
+pub const BUILTIN_NOTE: &str = "built-in quick recipe (configs/recipes/quickstart.toml): the 3D quadrotor, \
 slow phase, evaluated on the 200 test courses every 50 k vector steps. Expected: ≥ 90 % success from \
 about 1 M vector steps (8 M transitions: ~5 min on 2 idle cores at ~30 k transitions/s; 94–99 % from \
 there to 3 M). The run goes on to 10 M vector steps: Ctrl-C whenever it flies well enough (a checkpoint \
-is written). The faithful paper setup: flyonic train configs/quadrotor3d_slow.toml";
+is written). The faithful paper setup: flyonic train configs/paper/quadrotor3d_slow.toml";
 
 /// Default of `train.max_memory_gib`.
 pub const DEFAULT_MAX_MEMORY_GIB: f64 = 8.0;
@@ -546,12 +546,12 @@ impl TrainConfig {
         Self::from_toml_str(&text, path)
     }
 
-    /// The built-in default of `flyonic train` without a CONFIG: `configs/quickstart.toml`, the
+    /// The built-in default of `flyonic train` without a CONFIG: `configs/recipes/quickstart.toml`, the
     /// 3D slow phase with the improved recipe (≥ 90 % success after about 1 M vector steps).
     pub fn builtin() -> Self {
         Self::from_toml_str(
             DEFAULT_CONFIG_TOML,
-            Path::new("<built-in configs/quickstart.toml>"),
+            Path::new("<built-in configs/recipes/quickstart.toml>"),
         )
         .expect("the shipped default config is valid")
     }
@@ -932,7 +932,7 @@ mod tests {
         let faithful = TrainConfig::from_toml_str(
             include_str!(concat!(
                 env!("CARGO_MANIFEST_DIR"),
-                "/configs/quadrotor3d_slow.toml"
+                "/configs/paper/quadrotor3d_slow.toml"
             )),
             Path::new("quadrotor3d_slow.toml"),
         )
@@ -951,7 +951,7 @@ mod tests {
         let improved = TrainConfig::from_toml_str(
             include_str!(concat!(
                 env!("CARGO_MANIFEST_DIR"),
-                "/configs/quadrotor3d_slow_improved.toml"
+                "/configs/recipes/quadrotor3d_slow.toml"
             )),
             Path::new("quadrotor3d_slow_improved.toml"),
         )
@@ -969,8 +969,8 @@ mod tests {
             TrainConfig::from_toml_str("[env]\nenv = \"quadrotor3d\"\n", Path::new("bare.toml")).unwrap();
         assert_eq!((bare.train.total_steps, bare.eval.every), (40_000_000, 100_000));
         assert!(!bare.policy.obs_norm && !bare.eval.deterministic);
-        assert!(BUILTIN_NOTE.contains("configs/quickstart.toml"));
-        assert!(BUILTIN_NOTE.contains("configs/quadrotor3d_slow.toml"));
+        assert!(BUILTIN_NOTE.contains("configs/recipes/quickstart.toml"));
+        assert!(BUILTIN_NOTE.contains("configs/paper/quadrotor3d_slow.toml"));
     }
 
     #[test]

@@ -229,11 +229,14 @@ pub fn to_csv(parameter: Swept, rows: &[SweepRow]) -> String {
     );
     for r in rows {
         let m = &r.metrics;
+        // A value of an evenly spaced range is lo + k·step: 0.8500000000000001 for 0.85. Twelve
+        // significant digits print the value the sweep asked for.
+        let value = format!("{:.11e}", r.value).parse().unwrap_or(r.value);
         let _ = writeln!(
             s,
             "{},{},{},{},{},{},{},{}",
             parameter.name(),
-            r.value,
+            crate::io::number_text::num(value),
             m.episodes,
             m.success_rate,
             m.avg_completion_time,
@@ -325,5 +328,13 @@ mod tests {
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines[1], "mass,0.8,10,1,2,2,2,1");
         assert_eq!(lines[2], "mass,1.2,10,0,NaN,NaN,NaN,1");
+        // The second value of 0.8:1.2:9 is 0.8 + 0.4/8 = 0.8500000000000001 in f64; it prints as 0.85.
+        let spec = SweepSpec::parse("mass=0.8:1.2:9").unwrap();
+        let second = [SweepRow {
+            value: spec.values[1],
+            metrics: m(1.0, 2.0),
+        }];
+        assert_ne!(spec.values[1], 0.85);
+        assert!(to_csv(Swept::Scale("mass"), &second).contains("\nmass,0.85,"));
     }
 }

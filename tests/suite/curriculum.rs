@@ -398,7 +398,7 @@ fn shipped(name: &str) -> TrainConfig {
 }
 
 /// The faithful two-phase curriculum is the two faithful configs: phase 0's effective config is
-/// configs/vtol2d_slow.toml and phase 1's is configs/vtol2d_fast.toml, up to the keys that a run
+/// configs/paper/vtol2d_slow.toml and phase 1's is configs/paper/vtol2d_fast.toml, up to the keys that a run
 /// of reproduce.sh sets on the command line (train.total_steps, train.init_from) and the
 /// curriculum itself; phase 0 lasts the 500 000 steps from which the fast run starts.
 #[test]
@@ -558,7 +558,7 @@ env = { env = "office" }
     assert!(env_line(&["--env", "quadrotor3d"]).contains("quadrotor3d"));
 }
 
-/// The generalist in one run (configs/office_generalisation_one_run*.toml): every phase trains on
+/// The generalist in one run (configs/recipes/generalist.toml): every phase trains on
 /// the horizontal courses of the paper's protocol and evaluates on the office track, with the
 /// same observation layout in both; each phase advances after a fixed step count (no decision
 /// reads the office track); the two configs differ in the velocity frame and nothing else.

@@ -141,7 +141,7 @@ fn fly_honours_env_for_a_policy() {
 #[test]
 fn env_office_flies_the_runs_evaluation_env() {
     let d = std::env::temp_dir().join(format!("flyonic-fly-evalenv-{}", std::process::id()));
-    let policy = "results/office_generalisation_min_time_stage3/checkpoint.safetensors";
+    let policy = "results/office_generalisation_one_run_world_velocity/checkpoint.safetensors";
     for (name, extra) in [("own", &[][..]), ("office", &["--env", "office"][..])] {
         let dir = d.join(name);
         let args = [
@@ -183,7 +183,7 @@ fn env_office_flies_the_runs_evaluation_env() {
 #[test]
 fn reference_gives_split_times_against_the_minimum_time_lap() {
     let d = std::env::temp_dir().join(format!("flyonic-fly-splits-{}", std::process::id()));
-    let policy = "results/office_generalisation_min_time_stage5/checkpoint.safetensors";
+    let policy = "results/office_generalisation_one_run_world_velocity/checkpoint.safetensors";
     let lap = "tests/data/office_min_time_lap.csv";
     let out = d.join("splits");
     let (ok, stdout, stderr) = fly(&[

@@ -196,7 +196,7 @@ fn quadrotor3d_improved_checkpoint() {
 
 #[test]
 fn vtol2d_improved_checkpoint() {
-    check_checkpoint("results/vtol2d_slow_improved/checkpoint.safetensors");
+    check_checkpoint("tests/data/vtol2d_slow_improved.safetensors");
 }
 
 #[test]

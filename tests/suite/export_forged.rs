@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The shipped checkpoint the forgeries start from (a small 2D policy).
-const ORIGINAL: &str = "results/vtol2d_slow_improved/checkpoint.safetensors";
+const ORIGINAL: &str = "tests/data/vtol2d_slow_improved.safetensors";
 
 /// Closes a C comment, declares a constructor, opens a string, breaks the line, ends a line with
 /// a backslash (a line splice), spells one with a trigraph and closes a script.

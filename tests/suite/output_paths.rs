@@ -10,8 +10,8 @@ use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-const POLICY: &str = "results/vtol2d_slow_improved/checkpoint.safetensors";
-const FLIGHT: &str = "results/office_fast_time_penalty/fly_final/trajectory.json";
+const POLICY: &str = "tests/data/vtol2d_slow_improved.safetensors";
+const FLIGHT: &str = "results/office_fast_min_time_stage6/fly_final/trajectory.json";
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("flyonic-outputs-{}-{name}", std::process::id()));

@@ -129,7 +129,7 @@ const PHASES: [Phase; 7] = [
 #[test]
 fn faithful_configs_hold_the_originals_values() {
     for p in &PHASES {
-        let c = load(&root().join("configs").join(format!("{}.toml", p.name)));
+        let c = load(&root().join("configs/paper").join(format!("{}.toml", p.name)));
         let what = p.name;
         // The env table names the environment and the reward phase and nothing else: every
         // environment key keeps its faithful default.
@@ -182,26 +182,7 @@ fn faithful_configs_hold_the_originals_values() {
 
 /// Every leaf of a config as `dotted.key → value`.
 fn leaves(cfg: &TrainConfig) -> BTreeMap<String, toml::Value> {
-    fn walk(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, toml::Value>) {
-        match v {
-            toml::Value::Table(t) => {
-                for (k, v) in t {
-                    let key = if prefix.is_empty() {
-                        k.clone()
-                    } else {
-                        format!("{prefix}.{k}")
-                    };
-                    walk(&key, v, out);
-                }
-            }
-            _ => {
-                out.insert(prefix.to_string(), v.clone());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk("", &toml::Value::try_from(cfg).unwrap(), &mut out);
-    out
+    crate::toml_leaves(&toml::Value::try_from(cfg).unwrap())
 }
 
 /// What a reproduction run may change: step counts, evaluation cadence, seed, threads, start model.
@@ -238,18 +219,18 @@ fn paper_runs_differ_from_their_faithful_config_only_in_schedule_keys() {
         let name = entry.file_name().into_string().unwrap();
         let p = phase_of(&name).unwrap_or_else(|| {
             panic!(
-                "{}: no faithful config configs/<phase>.toml for this run",
+                "{}: no faithful config configs/paper/<phase>.toml for this run",
                 run.display()
             )
         });
-        let shipped = leaves(&load(&root().join("configs").join(format!("{}.toml", p.name))));
+        let shipped = leaves(&load(&root().join("configs/paper").join(format!("{}.toml", p.name))));
         let used = leaves(&load(&run));
         let keys: std::collections::BTreeSet<&String> = shipped.keys().chain(used.keys()).collect();
         for k in keys {
             if shipped.get(k) != used.get(k) {
                 assert!(
                     MAY_DIFFER.contains(&k.as_str()),
-                    "{}: `{k}` is {:?} in the run but {:?} in configs/{}.toml",
+                    "{}: `{k}` is {:?} in the run but {:?} in configs/paper/{}.toml",
                     run.display(),
                     used.get(k),
                     shipped.get(k),

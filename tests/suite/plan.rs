@@ -285,7 +285,7 @@ fn cli_prints_the_bound_writes_files_and_refuses_bad_courses() {
 fn eval_reports_the_gap_of_each_success() {
     let (code, stdout, stderr) = run_flyonic(&[
         "eval",
-        "results/office_fast_time_penalty/checkpoint.safetensors",
+        "results/office_fast_min_time_stage6/checkpoint.safetensors",
         "--deterministic",
         "--episodes",
         "2",
@@ -357,7 +357,7 @@ fn eval_matches_given_courses_to_their_episodes() {
     std::fs::write(&f, courses.to_string()).unwrap();
     let (code, stdout, stderr) = run_flyonic(&[
         "eval",
-        "results/quadrotor3d_fast_improved/checkpoint.safetensors",
+        "results/quadrotor3d_fast_min_time_stage8/checkpoint.safetensors",
         "--deterministic",
         "--trajectories",
         f.to_str().unwrap(),

@@ -18,7 +18,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn config() -> &'static str {
-    concat!(env!("CARGO_MANIFEST_DIR"), "/configs/point_mass.toml")
+    concat!(env!("CARGO_MANIFEST_DIR"), "/configs/recipes/point_mass.toml")
 }
 
 #[test]

@@ -6,7 +6,7 @@ use flyonic::sim::params::Coefficients;
 use flyonic::view::{load, Scene};
 use std::path::{Path, PathBuf};
 
-const POLICY: &str = "results/office_fast_time_penalty/fly_final/trajectory.json";
+const POLICY: &str = "results/office_fast_min_time_stage6/fly_final/trajectory.json";
 const LAP: &str = "tests/data/office_min_time_lap.csv";
 
 /// `flyonic ARGS…`: success, stdout, stderr.
