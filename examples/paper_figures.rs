@@ -4,7 +4,8 @@
 //! names as short vertical ticks on them). No digitised curve: only what the paper states.
 //!
 //! ```sh
-//! cargo run --release --example paper_figures        # writes results/paper/fig3_{a,b,c,d}.svg
+//! cargo run --release --example paper_figures                          # writes runs/paper_figures/fig3_{a,b,c,d}.svg
+//! cargo run --release --example paper_figures -- --out results/paper    # rewrites the shipped panels
 //! ```
 //! A phase without an `eval.csv` yet is left out of its panel (the panel says so).
 
@@ -105,6 +106,21 @@ fn steps_label(s: f64) -> String {
 
 fn main() -> flyonic::Result<()> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/paper");
+    // Where the panels go: `--out DIR`, else runs/paper_figures (results/paper/ holds the shipped
+    // ones: `--out results/paper` rewrites them).
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let out_dir = match args.as_slice() {
+        [] => Path::new("runs/paper_figures").to_path_buf(),
+        [flag, d] if flag == "--out" => Path::new(d).to_path_buf(),
+        _ => {
+            return Err(flyonic::Error::invalid(
+                "arguments",
+                args.join(" "),
+                "none, or --out DIR",
+            ))
+        }
+    };
+    std::fs::create_dir_all(&out_dir).map_err(|e| flyonic::Error::io(&out_dir, e))?;
     for p in &PANELS {
         let mut series = Vec::new();
         let mut x_max: f64 = 0.0;
@@ -137,7 +153,7 @@ fn main() -> flyonic::Result<()> {
             chart.y_range = Some((-0.02, 1.02));
         }
         chart.empty_note = "no successful flight yet".into();
-        let out = dir.join(format!("{}.svg", p.file));
+        let out = out_dir.join(format!("{}.svg", p.file));
         std::fs::write(&out, chart.to_svg()).map_err(|e| flyonic::Error::io(&out, e))?;
         println!("wrote {}", out.display());
     }

@@ -25,15 +25,18 @@ mod view;
 ///                                                  after ~5 min on 2 cores; Ctrl-C when satisfied
 ///   flyonic eval runs/quickstart/checkpoint.safetensors
 ///   flyonic fly --controller runs/quickstart/checkpoint.safetensors --deterministic --out runs/fly
-///   flyonic train configs/paper/quadrotor3d_slow.toml    the faithful paper setup (40 M vector steps, ~3 h)
+///   flyonic train configs/paper/quadrotor3d_slow.toml    the faithful paper setup (40 M vector steps;
+///                                                  its first 15 M took 3.8 h on 2 cores)
 ///   flyonic train configs/paper/quadrotor3d_fast.toml    then the fast phase, starting from the slow checkpoint
+///   flyonic reproduce vtol2d_curriculum             a shipped result again from its recipe (results/index.toml)
 ///   flyonic fly --env quadrotor3d --controller hover --out runs/hover     (CSV, JSON, SVG plot)
 ///   flyonic plan office                            the point-mass lower bound on the lap (2.600 s)
 ///   flyonic replay validation/*.json               check the physics against the reference cases
 ///   flyonic bench                                  measure simulator and training speed
 ///
-/// Configs are in configs/ (paper/: the original's, recipes/: one per result, experiments/); the equations, options and quirks in docs/.
-/// Trained policies with their numbers (e.g. the office track in 3.18 s, the paper's PPO 3.61 s)
+/// Configs are in configs/ (paper/: the original's, recipes/: one per result, experiments/); the
+/// equations, options and quirks in docs/.
+/// Trained policies with their numbers (e.g. the office track in 2.800 s, the paper's PPO 3.61 s)
 /// are in results/ (results/README.md). `flyonic <command> --help` explains each command.
 #[derive(Parser)]
 #[command(name = "flyonic", version, about, long_about, verbatim_doc_comment)]

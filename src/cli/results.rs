@@ -12,7 +12,8 @@ use std::process::ExitCode;
 /// The index of shipped results, relative to the repository root.
 const INDEX: &str = "results/index.toml";
 /// The line before a generated table.
-const BEGIN: &str = "<!-- generated from results/index.toml by `flyonic results --write`; do not edit by hand -->";
+const BEGIN: &str =
+    "<!-- generated from results/index.toml by `flyonic results --write`; do not edit by hand -->";
 /// The line after it.
 const END: &str = "<!-- end of the generated table -->";
 
@@ -125,7 +126,9 @@ fn recorded(root: &Path, e: &Entry) -> Result<[Option<f64>; 3]> {
         ["success_rate", "avg_velocity", "avg_completion_time"].map(|k| o[k].as_f64())
     };
     if e.source.ends_with(".csv") {
-        let step = e.step.ok_or_else(|| bad(format!("{}: a CSV source needs `step`", e.name)))?;
+        let step = e
+            .step
+            .ok_or_else(|| bad(format!("{}: a CSV source needs `step`", e.name)))?;
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
         let col = |name: &str| {
@@ -134,21 +137,28 @@ fn recorded(root: &Path, e: &Entry) -> Result<[Option<f64>; 3]> {
                 .position(|h| *h == name)
                 .ok_or_else(|| bad(format!("no column {name}")))
         };
-        let cols = [col("step")?, col("success_rate")?, col("avg_velocity")?, col("avg_completion_time")?];
+        let cols = [
+            col("step")?,
+            col("success_rate")?,
+            col("avg_velocity")?,
+            col("avg_completion_time")?,
+        ];
         let row = lines
             .map(|l| l.split(',').collect::<Vec<&str>>())
             .find(|r| r.get(cols[0]).and_then(|c| c.parse::<u64>().ok()) == Some(step))
             .ok_or_else(|| bad(format!("no row at step {step}")))?;
-        let cell = |c: usize| row.get(c).and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite());
+        let cell = |c: usize| {
+            row.get(c)
+                .and_then(|v| v.parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+        };
         return Ok([cell(cols[1]), cell(cols[2]), cell(cols[3])]);
     }
     if e.source.ends_with(".jsonl") {
         let line = text
             .lines()
             .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-            .find(|j| {
-                j["label"].as_str() == e.label.as_deref() && j["env"].as_str() == e.env.as_deref()
-            })
+            .find(|j| j["label"].as_str() == e.label.as_deref() && j["env"].as_str() == e.env.as_deref())
             .ok_or_else(|| bad(format!("no line with label {:?} and env {:?}", e.label, e.env)))?;
         return Ok(from_json(&line["result"]));
     }
@@ -175,7 +185,11 @@ fn verify(root: &Path, index: &Index) -> Result<()> {
         if let Some(check) = &e.check {
             let p = root.join("results").join(&e.dir).join(check);
             if !p.is_file() {
-                return Err(Error::invalid(field("check"), check, format!("{} is not a file", p.display())));
+                return Err(Error::invalid(
+                    field("check"),
+                    check,
+                    format!("{} is not a file", p.display()),
+                ));
             }
         }
     }
@@ -232,7 +246,11 @@ fn results_table(index: &Index) -> String {
             e.dir,
             recipe,
             e.made_by,
-            if seeds.is_empty() { "—".into() } else { seeds.join(", ") },
+            if seeds.is_empty() {
+                "—".into()
+            } else {
+                seeds.join(", ")
+            },
             percent(e.success),
             or_dash(e.velocity, 2, "m/s"),
             or_dash(e.time, 3, "s"),

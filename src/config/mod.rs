@@ -49,8 +49,10 @@ use std::path::{Path, PathBuf};
 /// The built-in default run of `flyonic train` without a CONFIG: the quick 3D slow-phase recipe
 /// `configs/recipes/quickstart.toml` (flies within minutes; see docs/training.md). The per-key defaults of
 /// [`TrainConfig`] stay the faithful setup (`configs/paper/quadrotor3d_slow.toml`).
-pub const DEFAULT_CONFIG_TOML: &str =
-    include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/recipes/quickstart.toml"));
+pub const DEFAULT_CONFIG_TOML: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/configs/recipes/quickstart.toml"
+));
 
 /// What `flyonic train` prints when it runs the built-in default: the recipe and when it is
 /// expected to fly (measured, docs/training.md "The quick default").
@@ -432,10 +434,7 @@ fn resolve_extends(path: &Path, seen: &mut Vec<PathBuf>) -> Result<toml::Value> 
             .chain([&key])
             .map(|p| p.display().to_string())
             .collect();
-        return Err(parse(format!(
-            "extends makes a cycle: {}",
-            chain.join(" → ")
-        )));
+        return Err(parse(format!("extends makes a cycle: {}", chain.join(" → "))));
     }
     let mut merged = resolve_extends(&base_path, seen)?;
     crate::env::config::merge(&mut merged, toml::Value::Table(table));
@@ -1040,10 +1039,7 @@ mod tests {
                     "seed = 3\n[env]\nenv = \"quadrotor3d\"\nphase = \"slow\"\noff_path_limit = 1.0\n\
                      [policy]\nhidden = [64, 64]\n[ppo]\nlr = 1e-4\ngamma = 0.99\n",
                 ),
-                (
-                    "recipes/mid.toml",
-                    "extends = \"base.toml\"\n[ppo]\nlr = 3e-4\n",
-                ),
+                ("recipes/mid.toml", "extends = \"base.toml\"\n[ppo]\nlr = 3e-4\n"),
                 (
                     "experiments/top.toml",
                     "extends = \"../recipes/mid.toml\"\n[env]\nphase = \"fast\"\n[policy]\nhidden = [32]\n",
@@ -1082,10 +1078,7 @@ mod tests {
                 .to_string()
         };
         let e = err("missing.toml");
-        assert!(
-            e.contains("missing.toml") && e.contains("nowhere.toml"),
-            "{e}"
-        );
+        assert!(e.contains("missing.toml") && e.contains("nowhere.toml"), "{e}");
         let e = err("a.toml");
         assert!(
             e.contains("cycle") && e.contains("a.toml") && e.contains("b.toml"),
@@ -1094,10 +1087,7 @@ mod tests {
         let e = err("self.toml");
         assert!(e.contains("cycle") && e.contains("self.toml"), "{e}");
         let e = err("number.toml");
-        assert!(
-            e.contains("extends") && e.contains("number.toml"),
-            "{e}"
-        );
+        assert!(e.contains("extends") && e.contains("number.toml"), "{e}");
         std::fs::remove_dir_all(dir).unwrap();
     }
 }

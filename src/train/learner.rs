@@ -300,7 +300,10 @@ mod tests {
 
     fn toy_cfg() -> TrainConfig {
         TrainConfig::from_toml_str(
-            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/recipes/point_mass.toml")),
+            include_str!(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/configs/recipes/point_mass.toml"
+            )),
             std::path::Path::new("point_mass.toml"),
         )
         .unwrap()

@@ -237,7 +237,10 @@ mod tests {
 
     fn toy() -> TrainConfig {
         TrainConfig::from_toml_str(
-            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/recipes/point_mass.toml")),
+            include_str!(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/configs/recipes/point_mass.toml"
+            )),
             Path::new("point_mass.toml"),
         )
         .unwrap()

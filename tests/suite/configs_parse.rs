@@ -93,8 +93,7 @@ fn experiments_differ_from_their_recipe_only_in_the_keys_they_set() {
         for k in keys {
             if recipe.get(k) != experiment.get(k) {
                 assert!(
-                    set.iter()
-                        .any(|w| k == w || k.starts_with(&format!("{w}."))),
+                    set.iter().any(|w| k == w || k.starts_with(&format!("{w}."))),
                     "{name}: `{k}` differs from {} but the experiment does not set it",
                     base.display()
                 );

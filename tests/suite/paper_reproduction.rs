@@ -223,7 +223,9 @@ fn paper_runs_differ_from_their_faithful_config_only_in_schedule_keys() {
                 run.display()
             )
         });
-        let shipped = leaves(&load(&root().join("configs/paper").join(format!("{}.toml", p.name))));
+        let shipped = leaves(&load(
+            &root().join("configs/paper").join(format!("{}.toml", p.name)),
+        ));
         let used = leaves(&load(&run));
         let keys: std::collections::BTreeSet<&String> = shipped.keys().chain(used.keys()).collect();
         for k in keys {

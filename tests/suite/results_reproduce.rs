@@ -1,8 +1,9 @@
-//! The shipped `results/` stay true: every final checkpoint, evaluated as its
-//! `eval_final_deterministic.json` was, gives the recorded metrics. This is a regression check of
+//! The shipped `results/` stay true: every final checkpoint that results/index.toml names for a
+//! check, evaluated as its `eval_final_deterministic.json` was, gives the recorded metrics; the
+//! tables generated from the index are the checked-in ones. This is a regression check of
 //! documented numbers (they were written by earlier builds of this code), not a correctness test,
 //! and it holds bit for bit only on a CPU like the one that recorded them (the policy's f32
-//! products pick AVX2/FMA kernels at run time), so it is not part of `cargo test`:
+//! products pick AVX2/FMA kernels at run time), so those re-evaluations are not part of `cargo test`:
 //! `cargo test --release --test suite results_reproduce -- --ignored`.
 //!
 //! The recorded files come from builds whose rotation update used the original's quotient form
@@ -25,26 +26,54 @@ fn eval(checkpoint: &Path, extra: &[&str]) -> String {
     String::from_utf8(o.stdout).unwrap()
 }
 
-fn runs() -> Vec<PathBuf> {
+/// The `[[result]]` entries of results/index.toml.
+fn index() -> Vec<toml::Value> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/index.toml");
+    let index: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    index["result"].as_array().unwrap().clone()
+}
+
+/// The run directories and evaluation files results/index.toml names for re-evaluation (`check`).
+fn runs() -> Vec<(PathBuf, String)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|d| d.join("eval_final_deterministic.json").exists())
-        .collect();
-    dirs.sort();
-    dirs
+    index()
+        .iter()
+        .filter_map(|e| {
+            let check = e.get("check")?.as_str()?.to_string();
+            Some((root.join(e["dir"].as_str().unwrap()), check))
+        })
+        .collect()
+}
+
+/// The generated tables of README.md and results/README.md are those of results/index.toml, and
+/// each entry's metrics are those recorded in the file it names (`flyonic results` checks both).
+#[test]
+fn the_results_tables_and_metrics_agree_with_the_index() {
+    let (code, _, err) = crate::run_flyonic(&["results"]);
+    assert_eq!(code, Some(0), "{err}");
+}
+
+/// The top-level `--help` quotes the office lap of the index's `office` entry.
+#[test]
+fn the_help_quotes_the_office_lap_of_the_index() {
+    let office = index()
+        .into_iter()
+        .find(|e| e["name"].as_str() == Some("office"))
+        .unwrap();
+    let lap = format!("{:.3} s", office["time"].as_float().unwrap());
+    let (code, out, err) = crate::run_flyonic(&["--help"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains(&format!("office track in {lap}")), "{lap}: {out}");
 }
 
 #[test]
 #[ignore = "compares with files recorded on the project machine; run by hand with --ignored"]
 fn every_final_checkpoint_gives_its_recorded_metrics() {
-    let dirs = runs();
-    assert!(dirs.len() >= 4, "{dirs:?}");
-    for d in dirs {
+    let runs = runs();
+    assert!(runs.len() >= 4, "{runs:?}");
+    for (d, check) in runs {
         let want: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join("eval_final_deterministic.json")).unwrap())
-                .unwrap();
+            serde_json::from_str(&std::fs::read_to_string(d.join(check)).unwrap()).unwrap();
         let got: serde_json::Value =
             serde_json::from_str(&eval(&d.join("checkpoint.safetensors"), &[])).unwrap();
         for key in [

@@ -2,7 +2,10 @@ use super::*;
 
 fn toy(total: u64) -> TrainConfig {
     let mut c = TrainConfig::from_toml_str(
-        include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/recipes/point_mass.toml")),
+        include_str!(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/configs/recipes/point_mass.toml"
+        )),
         Path::new("point_mass.toml"),
     )
     .unwrap();
