@@ -120,3 +120,24 @@ fn the_configs_readme_names_every_config() {
         }
     }
 }
+
+/// Every recipe and experiment starts training: the phases' environments can take over from one
+/// another (or restart), which only a run checks (`flyonic train … --steps 2`).
+#[test]
+fn every_recipe_and_experiment_starts_training() {
+    let dir = std::env::temp_dir().join(format!("flyonic-configs-start-{}", std::process::id()));
+    for path in configs("recipes").into_iter().chain(configs("experiments")) {
+        let out = dir.join(path.file_stem().unwrap());
+        let (code, _, err) = crate::run_flyonic(&[
+            "train",
+            path.to_str().unwrap(),
+            "--steps",
+            "2",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, Some(0), "{}: {err}", path.display());
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}

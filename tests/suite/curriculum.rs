@@ -393,6 +393,7 @@ fn a_run_without_a_curriculum_is_unchanged() {
     );
 }
 
+/// A config of `configs/` by its path there (`paper/vtol2d_fast.toml`).
 fn shipped(name: &str) -> TrainConfig {
     TrainConfig::from_toml_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs").join(name)).unwrap()
 }
@@ -403,17 +404,17 @@ fn shipped(name: &str) -> TrainConfig {
 /// curriculum itself; phase 0 lasts the 500 000 steps from which the fast run starts.
 #[test]
 fn the_vtol2d_curriculum_is_the_faithful_slow_then_fast_configs() {
-    let cur = shipped("vtol2d_curriculum.toml");
+    let cur = shipped("paper/vtol2d_curriculum.toml");
     let ps = cur.phases();
     assert_eq!(ps.len(), 2);
     assert_eq!(ps[0].steps, Some(500_000));
-    let fast = shipped("vtol2d_fast.toml");
+    let fast = shipped("paper/vtol2d_fast.toml");
     assert_eq!(
         fast.train.init_from.as_deref(),
         Some(Path::new("runs/vtol2d_slow/checkpoints/step_500000.safetensors"))
     );
     assert_eq!(fast.train.init_load, InitLoad::WeightsAndOptimizer);
-    for (k, file) in [(0, "vtol2d_slow.toml"), (1, "vtol2d_fast.toml")] {
+    for (k, file) in [(0, "paper/vtol2d_slow.toml"), (1, "paper/vtol2d_fast.toml")] {
         let mut eff = cur.phase_config(k);
         let mut alone = shipped(file);
         eff.curriculum = None;
@@ -433,7 +434,7 @@ fn the_vtol2d_curriculum_is_the_faithful_slow_then_fast_configs() {
 /// evaluations in a row.
 #[test]
 fn the_improved_3d_curriculum_raises_v_min_slowly() {
-    let cur = shipped("quadrotor3d_curriculum_improved.toml");
+    let cur = shipped("experiments/quadrotor3d_speed_curriculum.toml");
     let mut v_min = Vec::new();
     for (k, p) in cur.phases().iter().enumerate() {
         let Ok(EnvChoice::Flight(e)) = EnvChoice::parse(&cur.phase_config(k).env) else {
@@ -453,10 +454,7 @@ fn the_improved_3d_curriculum_raises_v_min_slowly() {
 #[test]
 fn the_generalisation_configs_train_on_horizontal_courses_and_evaluate_on_the_office_track() {
     let office = flyonic::env::EnvConfig::office();
-    for name in [
-        "office_generalisation.toml",
-        "office_generalisation_improved.toml",
-    ] {
+    for name in ["paper/office_generalisation.toml"] {
         let cfg = shipped(name);
         for k in 0..cfg.phases().len().max(1) {
             let pc = cfg.phase_config(k);
@@ -495,7 +493,7 @@ fn the_generalisation_configs_train_on_horizontal_courses_and_evaluate_on_the_of
             assert_eq!(e.time_penalty, t.time_penalty);
         }
     }
-    let faithful = shipped("office_generalisation.toml");
+    let faithful = shipped("paper/office_generalisation.toml");
     let phases: Vec<Phase> = (0..2)
         .map(|k| match faithful.phase_config(k).eval_env().unwrap() {
             EnvChoice::Flight(e) => e.phase,
@@ -568,8 +566,8 @@ fn the_one_run_generalists_train_on_horizontal_courses_in_every_phase() {
     use flyonic::env::config::VelocityFrame;
     use flyonic::sim::path::WaypointGenerator;
     let office = flyonic::env::EnvConfig::office();
-    let body = shipped("office_generalisation_one_run.toml");
-    let world = shipped("office_generalisation_one_run_world_velocity.toml");
+    let body = shipped("experiments/generalist_body_velocity.toml");
+    let world = shipped("recipes/generalist.toml");
     for (cfg, frame) in [(&body, VelocityFrame::Body), (&world, VelocityFrame::World)] {
         let phases = cfg.phases();
         assert_eq!(phases.len(), 5);
@@ -599,9 +597,9 @@ fn the_one_run_generalists_train_on_horizontal_courses_in_every_phase() {
         }
     }
     let mut same = world.clone();
-    same.env.remove("velocity_frame");
+    same.env.insert("velocity_frame".into(), "body".into());
     if let Some(e) = same.eval.env.as_mut() {
-        e.remove("velocity_frame");
+        e.insert("velocity_frame".into(), "body".into());
     }
     assert_eq!(same, body);
 }

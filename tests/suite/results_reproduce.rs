@@ -123,3 +123,41 @@ fn quotient_coefficients_repeat_a_recorded_evaluation_byte_for_byte() {
     assert_eq!(got.to_string(), want.trim());
     let _ = std::fs::remove_file(env);
 }
+
+/// `flyonic reproduce NAME` trains the entry's recipe and prints its evaluation beside the shipped
+/// row; a name that is not in the index, or an entry without a recipe, is refused by name.
+#[test]
+fn reproduce_trains_the_recipe_and_prints_the_shipped_row() {
+    let out = std::env::temp_dir().join(format!("flyonic-reproduce-{}", std::process::id()));
+    let (code, stdout, err) = crate::run_flyonic(&[
+        "reproduce",
+        "point_mass",
+        "--steps",
+        "640",
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(stdout.contains("success rate"), "{stdout}");
+    assert!(
+        stdout.contains("shipped (results/index.toml, point_mass: results/point_mass/eval_final_deterministic.json): success 100.0 %"),
+        "{stdout}"
+    );
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(
+        config.contains("seed = 3") && config.contains("total_steps = 640"),
+        "{config}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+    let (code, _, err) = crate::run_flyonic(&["reproduce", "no_such_result"]);
+    assert_eq!(code, Some(1));
+    assert!(
+        err.contains("no_such_result") && err.contains("point_mass"),
+        "{err}"
+    );
+    let (code, _, err) = crate::run_flyonic(&["reproduce", "pid_office"]);
+    assert_eq!(code, Some(1));
+    assert!(err.contains("no recipe"), "{err}");
+}
