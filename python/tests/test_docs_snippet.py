@@ -70,7 +70,8 @@ def rust_flight(checkpoint, seed):
     return np.array([r["obs"] for r in steps]), np.array([r["action"] for r in steps])
 
 
-SHIPPED = sorted((ROOT / "results").glob("*/*.safetensors"))
+# Every shipped flight policy (results/point_mass/ is the toy 1-D task, which examples/policy_act.rs does not fly).
+SHIPPED = sorted(p for p in (ROOT / "results").glob("*/*.safetensors") if p.parent.name != "point_mass")
 
 
 @pytest.fixture(scope="module")

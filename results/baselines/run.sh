@@ -18,19 +18,14 @@ for env in office $dir/envs/office_dt0001.toml $dir/envs/quadrotor3d_off_path_1.
     $dir/envs/quadrotor3d_off_path_1_dt0001.toml $dir/envs/quadrotor3d_slow.toml; do
   for c in pid pid-notebook pid-tuned; do row "$c" "$env" --controller "$c"; done
 done
-office_policy=results/office_fast_time_penalty/checkpoint.safetensors
 slow_policy=results/quadrotor3d_slow_improved/checkpoint.safetensors
-fast_policy=results/quadrotor3d_fast_time_penalty/checkpoint.safetensors
 office_min_time=results/office_fast_min_time_stage6/checkpoint.safetensors
 fast_min_time=results/quadrotor3d_fast_min_time_stage8/checkpoint.safetensors
 for d in "" --deterministic; do
   row "office_fast_min_time_stage6 $d" office $office_min_time $d
   row "quadrotor3d_fast_min_time_stage8 $d" quadrotor3d $fast_min_time $d      # its own config: off-path 1 m
   row "quadrotor3d_fast_min_time_stage8 $d" $dir/envs/quadrotor3d_fast_straight.toml $fast_min_time $d
-  row "office_fast_time_penalty $d" office $office_policy $d
   row "quadrotor3d_slow_improved $d" quadrotor3d $slow_policy $d          # its own config: off-path 1 m
-  row "quadrotor3d_fast_time_penalty $d" quadrotor3d $fast_policy $d      # its own config: off-path 1 m
   row "quadrotor3d_slow_improved $d" $dir/envs/quadrotor3d_slow.toml $slow_policy $d
-  row "quadrotor3d_fast_time_penalty $d" $dir/envs/quadrotor3d_fast.toml $fast_policy $d
 done
 cat $dir/evals.jsonl

@@ -74,9 +74,9 @@ pub fn run(args: PlanArgs) -> flyonic::Result<ExitCode> {
     let (thrust, mass) = max_thrust(&cfg)?;
     let g = pm.gravity.norm();
     println!(
-        "course                {} ({} targets, seed {}, r_tol {} m)",
+        "course                {} ({} targets counting the start, as the env and `fly` count them; seed {}, r_tol {} m)",
         args.course,
-        problem.targets.len(),
+        problem.targets.len() + 1,
         args.seed,
         cfg.r_tol
     );
@@ -98,7 +98,8 @@ pub fn run(args: PlanArgs) -> flyonic::Result<ExitCode> {
         .zip(&p.passage_distances)
         .enumerate()
     {
-        println!("                      {:>6}  {j:>4}  {t:>8.4}  {d:>12.4}", m + 1);
+        // Target 1 is the start (passed at step 0), so the first one flown to is target 2.
+        println!("                      {:>6}  {j:>4}  {t:>8.4}  {d:>12.4}", m + 2);
     }
     println!("search                {} inner solves, {wall:.2} s", p.solves);
     if let Some(dir) = &args.out {

@@ -366,7 +366,8 @@ function main() {
       ctx.stroke();
       ctx.fillStyle = i === 0 ? "#2a9d4b" : "#35556b";
       ctx.fillRect(x - 2.5, y - 2.5, 5, 5);
-      label(i === 0 ? "start" : String(i), x + 6, y - 6, i === 0 ? "#2a9d4b" : "#35556b");
+      // Targets are numbered as the env, `fly` and `plan` count them: 1 is the start.
+      label(i === 0 ? "1 start" : String(i + 1), x + 6, y - 6, i === 0 ? "#2a9d4b" : "#35556b");
     }
     const p = project(w[nT]);
     if (p) {
@@ -621,7 +622,7 @@ function main() {
       const r = sel.reached[k];
       const nT = c ? c.n_targets : null;
       if (c) {
-        const target = r < c.n_targets ? `waypoint ${r} at (${c.waypoints[r].map((x) => fmt(x, 2)).join(", ")})` : "all reached";
+        const target = r < c.n_targets ? `target ${r + 1} of ${c.n_targets} at (${c.waypoints[r].map((x) => fmt(x, 2)).join(", ")})` : "all reached";
         rows.push(`<tr><td>target</td><td colspan="2">${target}</td></tr>`);
       }
       rows.push(`<tr><td>reached</td><td colspan="2">${r}${nT ? ` of ${nT}` : ""}</td></tr>`);

@@ -36,7 +36,7 @@ import zlib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 # Relative to ROOT (the commands run there), so that the pages name no path of this machine.
-POLICY_FLIGHT = os.path.join("results", "office_fast_time_penalty", "fly_final", "trajectory.json")
+POLICY_FLIGHT = os.path.join("results", "office_fast_min_time_stage6", "fly_final", "trajectory.json")
 REFERENCE_LAP = os.path.join("tests", "data", "office_min_time_lap.csv")
 BACKGROUND = (250, 250, 248)  # #fafaf8, the canvas background in viewer.js
 
