@@ -407,7 +407,7 @@ fn resolve_extends(path: &Path, seen: &mut Vec<PathBuf>) -> Result<toml::Value> 
         path: path.to_path_buf(),
         message,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::io::read_config_text(path)?;
     let mut table: toml::Table = toml::from_str(&text).map_err(|e| parse(e.to_string()))?;
     let Some(base) = table.remove("extends") else {
         return Ok(toml::Value::Table(table));
@@ -526,14 +526,15 @@ impl TrainConfig {
         }
     }
 
-    /// Read, parse and validate a TOML file. A file may start from another one with
+    /// Read, parse and validate a TOML file (a regular file of at most
+    /// [`crate::io::MAX_CONFIG_BYTES`]). A file may start from another one with
     /// `extends = "PATH"` (relative to the file; the named file may extend another in turn): the
     /// base's tables are merged key by key with this file's, whose arrays and values replace the
     /// base's (the rule of an `[env]` overlay). The result is the config the run uses and its
     /// checkpoint embeds; a missing base, a cycle or an `extends` that is not a string is an error
     /// naming the files.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_config_text(path)?;
         if !toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.contains_key("extends")) {
             return Self::from_toml_str(&text, path);
         }

@@ -44,6 +44,34 @@ pub struct EvalMetrics {
 }
 
 impl EvalMetrics {
+    /// The metrics as numbers in the order of `eval.csv`'s columns after `step` and
+    /// `transitions`: episodes, success rate, average velocity, average and best completion time,
+    /// mean return, mean length.
+    pub fn to_array(&self) -> [f64; 7] {
+        [
+            self.episodes as f64,
+            self.success_rate,
+            self.avg_velocity,
+            self.avg_completion_time,
+            self.best_completion_time,
+            self.mean_return,
+            self.mean_length,
+        ]
+    }
+
+    /// The inverse of [`EvalMetrics::to_array`].
+    pub fn from_array(a: &[f64; 7]) -> Self {
+        EvalMetrics {
+            episodes: a[0] as usize,
+            success_rate: a[1],
+            avg_velocity: a[2],
+            avg_completion_time: a[3],
+            best_completion_time: a[4],
+            mean_return: a[5],
+            mean_length: a[6],
+        }
+    }
+
     /// Metrics of the given episodes (in a fixed order).
     pub fn from_episodes(eps: &[EpisodeSummary]) -> Self {
         let k = eps.len();
@@ -96,9 +124,10 @@ pub fn env_table_for_kind(trained: &toml::Table, kind: &str) -> toml::Table {
     t
 }
 
-/// Read an env TOML file (the keys of a config's `[env]` table, at the top level).
+/// Read an env TOML file (the keys of a config's `[env]` table, at the top level; a regular file
+/// of at most [`crate::io::MAX_CONFIG_BYTES`]).
 pub fn read_env_table(path: &Path) -> Result<toml::Table> {
-    let text = std::fs::read_to_string(path).map_err(|err| Error::io(path, err))?;
+    let text = crate::io::read_config_text(path)?;
     toml::from_str(&text).map_err(|err| Error::Parse {
         path: path.into(),
         message: err.to_string(),

@@ -249,7 +249,7 @@ pub fn to_csv(parameter: Swept, rows: &[SweepRow]) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -303,8 +303,8 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_csv_holds_every_value() {
+    /// Two rows of a mass sweep: every flight succeeds at 0.8, none at 1.2.
+    pub(crate) fn two_mass_rows() -> [SweepRow; 2] {
         let m = |rate: f64, t: f64| EvalMetrics {
             episodes: 10,
             success_rate: rate,
@@ -314,7 +314,7 @@ mod tests {
             mean_return: 1.0,
             mean_length: 100.0,
         };
-        let rows = [
+        [
             SweepRow {
                 value: 0.8,
                 metrics: m(1.0, 2.0),
@@ -323,7 +323,12 @@ mod tests {
                 value: 1.2,
                 metrics: m(0.0, f64::NAN),
             },
-        ];
+        ]
+    }
+
+    #[test]
+    fn the_csv_holds_every_value() {
+        let rows = two_mass_rows();
         let csv = to_csv(Swept::Scale("mass"), &rows);
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines[1], "mass,0.8,10,1,2,2,2,1");
