@@ -335,11 +335,9 @@ pub(crate) mod tests {
         assert_eq!(lines[2], "mass,1.2,10,0,NaN,NaN,NaN,1");
         // The second value of 0.8:1.2:9 is 0.8 + 0.4/8 = 0.8500000000000001 in f64; it prints as 0.85.
         let spec = SweepSpec::parse("mass=0.8:1.2:9").unwrap();
-        let second = [SweepRow {
-            value: spec.values[1],
-            metrics: m(1.0, 2.0),
-        }];
+        let [mut second, _] = two_mass_rows();
+        second.value = spec.values[1];
         assert_ne!(spec.values[1], 0.85);
-        assert!(to_csv(Swept::Scale("mass"), &second).contains("\nmass,0.85,"));
+        assert!(to_csv(Swept::Scale("mass"), &[second]).contains("\nmass,0.85,"));
     }
 }
