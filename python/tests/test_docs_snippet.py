@@ -70,7 +70,8 @@ def rust_flight(checkpoint, seed):
     return np.array([r["obs"] for r in steps]), np.array([r["action"] for r in steps])
 
 
-SHIPPED = sorted((ROOT / "results").glob("*/*.safetensors"))
+# Every shipped flight policy (results/point_mass/ is the toy 1-D task, which examples/policy_act.rs does not fly).
+SHIPPED = sorted(p for p in (ROOT / "results").glob("*/*.safetensors") if p.parent.name != "point_mass")
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +79,7 @@ def faithful_checkpoint():
     """A faithful 3D checkpoint after one PPO update (logσ head, raw actions, no obs_norm)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "faithful"
-        cargo("run", "--release", "--quiet", "--", "train", "configs/quadrotor3d_slow.toml",
+        cargo("run", "--release", "--quiet", "--", "train", "configs/paper/quadrotor3d_slow.toml",
               "--steps", "1024", "--out", str(out), "--quiet")
         yield out / "checkpoint.safetensors"
 
