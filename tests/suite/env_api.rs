@@ -327,7 +327,7 @@ fn the_documented_config_example_parses() {
         (1.0, 30.0, 4.0)
     );
     // The module docs carry the full example too.
-    let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/env/config.rs")).unwrap();
+    let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/env/config/mod.rs")).unwrap();
     let block: String = src
         .lines()
         .skip_while(|l| !l.starts_with("//! ```toml"))
@@ -335,7 +335,7 @@ fn the_documented_config_example_parses() {
         .take_while(|l| !l.starts_with("//! ```"))
         .map(|l| format!("{}\n", l.trim_start_matches("//!").trim_start()))
         .collect();
-    EnvConfig::from_toml_str(&block, "src/env/config.rs").unwrap();
+    EnvConfig::from_toml_str(&block, "src/env/config/mod.rs").unwrap();
 }
 
 /// Rewards and end reasons of one Quadrotor3d episode on `course` with zero thrust commands, until
