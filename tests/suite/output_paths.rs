@@ -139,19 +139,24 @@ fn onnx_export_refuses_a_device_a_symlink_and_a_fifo() {
     refuses_a_device_a_symlink_and_a_fifo("onnx", "onnx", &["export", POLICY, "--format", "onnx"]);
 }
 
-#[test]
-fn c_export_refuses_a_symlinked_header_and_writes_neither_file() {
-    let d = scratch("c-header");
-    let header = d.join("flyonic_policy.h");
-    make(&header, Special::Symlink);
-    let (code, err) = flyonic(&[
+/// `flyonic export POLICY --format c --out OUT`: exit code and stderr.
+fn export_c(out: &Path) -> (Option<i32>, String) {
+    flyonic(&[
         os(Path::new("export")),
         os(Path::new(POLICY)),
         "--format".as_ref(),
         "c".as_ref(),
         "--out".as_ref(),
-        os(&d),
-    ]);
+        os(out),
+    ])
+}
+
+#[test]
+fn c_export_refuses_a_symlinked_header_and_writes_neither_file() {
+    let d = scratch("c-header");
+    let header = d.join("flyonic_policy.h");
+    make(&header, Special::Symlink);
+    let (code, err) = export_c(&d);
     assert_refused(code, &err, &header, Special::Symlink);
     assert!(
         !d.join("flyonic_policy.c").exists(),
@@ -161,14 +166,7 @@ fn c_export_refuses_a_symlinked_header_and_writes_neither_file() {
     let d = scratch("c-source");
     let source = d.join("flyonic_policy.c");
     make(&source, Special::Fifo);
-    let (code, err) = flyonic(&[
-        os(Path::new("export")),
-        os(Path::new(POLICY)),
-        "--format".as_ref(),
-        "c".as_ref(),
-        "--out".as_ref(),
-        os(&d),
-    ]);
+    let (code, err) = export_c(&d);
     assert_refused(code, &err, &source, Special::Fifo);
     assert!(!d.join("flyonic_policy.h").exists());
 }
@@ -178,14 +176,7 @@ fn c_export_out_names_a_directory_not_a_file() {
     let d = scratch("c-out");
     for name in ["policy.c", "policy.h"] {
         let out = d.join(name);
-        let (code, err) = flyonic(&[
-            os(Path::new("export")),
-            os(Path::new(POLICY)),
-            "--format".as_ref(),
-            "c".as_ref(),
-            "--out".as_ref(),
-            os(&out),
-        ]);
+        let (code, err) = export_c(&out);
         assert!(code.is_some_and(|c| c != 0), "{err}");
         assert!(
             err.contains("--out") && err.contains(name) && err.contains("directory"),
@@ -196,26 +187,12 @@ fn c_export_out_names_a_directory_not_a_file() {
     // An existing regular file as --out.
     let file = d.join("notes.txt");
     std::fs::write(&file, "keep").unwrap();
-    let (code, err) = flyonic(&[
-        os(Path::new("export")),
-        os(Path::new(POLICY)),
-        "--format".as_ref(),
-        "c".as_ref(),
-        "--out".as_ref(),
-        os(&file),
-    ]);
+    let (code, err) = export_c(&file);
     assert!(code.is_some_and(|c| c != 0) && err.contains("notes.txt"), "{err}");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
     // A directory, new or existing, is what --out names.
     let out = d.join("policy_c");
-    let (code, err) = flyonic(&[
-        os(Path::new("export")),
-        os(Path::new(POLICY)),
-        "--format".as_ref(),
-        "c".as_ref(),
-        "--out".as_ref(),
-        os(&out),
-    ]);
+    let (code, err) = export_c(&out);
     assert_eq!(code, Some(0), "{err}");
     assert!(out.join("flyonic_policy.h").is_file() && out.join("flyonic_policy.c").is_file());
 }
