@@ -58,6 +58,15 @@ impl ProgressObserver {
     }
 }
 
+/// The bar's short form of an evaluation.
+fn short_eval(m: &EvalMetrics) -> String {
+    format!(
+        "success {}%, v {} m/s",
+        console(100.0 * m.success_rate, 0),
+        console(m.avg_velocity, 2)
+    )
+}
+
 /// One-line summary of an evaluation.
 pub fn eval_line(step: u64, m: &EvalMetrics) -> String {
     format!(
@@ -96,12 +105,14 @@ impl TrainObserver for ProgressObserver {
         ));
     }
 
+    fn on_resumed(&mut self, _step: u64, last_eval: Option<(u64, &EvalMetrics)>) {
+        if let Some((step, m)) = last_eval {
+            self.last_eval = format!("{} (eval @ {step})", short_eval(m));
+        }
+    }
+
     fn on_eval(&mut self, step: u64, m: &EvalMetrics) {
-        self.last_eval = format!(
-            "success {}%, v {} m/s",
-            console(100.0 * m.success_rate, 0),
-            console(m.avg_velocity, 2)
-        );
+        self.last_eval = short_eval(m);
         self.line(&eval_line(step, m));
     }
 
@@ -129,5 +140,21 @@ impl TrainObserver for ProgressObserver {
         if let Some((step, m)) = &s.last_eval {
             eprintln!("last {}", eval_line(*step, m));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A resumed run's bar shows the last evaluation before the stop, not "no evaluation yet".
+    #[test]
+    fn a_resumed_bar_shows_the_last_evaluation() {
+        let mut p = ProgressObserver::new();
+        let m = EvalMetrics::from_array(&[200.0, 0.945, 2.31, 3.9, 2.0, 50.0, 150.0]);
+        p.on_resumed(1_000, None);
+        assert_eq!(p.last_eval, "no evaluation yet");
+        p.on_resumed(1_000, Some((750, &m)));
+        assert_eq!(p.last_eval, "success 94%, v 2.31 m/s (eval @ 750)");
     }
 }

@@ -39,6 +39,9 @@ impl TrainObserver for PlotCurves<'_> {
     fn on_update(&mut self, step: u64, stats: &UpdateStats, episodes: &EpisodeAccumulator) {
         self.0.on_update(step, stats, episodes)
     }
+    fn on_resumed(&mut self, step: u64, last_eval: Option<(u64, &EvalMetrics)>) {
+        self.0.on_resumed(step, last_eval)
+    }
     fn on_eval(&mut self, step: u64, metrics: &EvalMetrics) {
         self.0.on_eval(step, metrics)
     }

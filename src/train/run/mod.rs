@@ -89,6 +89,9 @@ pub trait TrainObserver {
     fn on_progress(&mut self, _step: u64) {}
     /// An update ran at `step`.
     fn on_update(&mut self, _step: u64, _stats: &UpdateStats, _episodes: &EpisodeAccumulator) {}
+    /// The run resumed at `step`; `last_eval` is its last evaluation before the stop (if any), so
+    /// that a display can show it until the next one.
+    fn on_resumed(&mut self, _step: u64, _last_eval: Option<(u64, &EvalMetrics)>) {}
     /// An evaluation finished at `step`.
     fn on_eval(&mut self, _step: u64, _metrics: &EvalMetrics) {}
     /// The run's metrics files in `out` gained an evaluation row (called just before
@@ -178,6 +181,15 @@ pub fn train(
     let mut run = open_run(cfg, plan, opts, dims, observer)?;
     let start_step = run.learner.step;
     run.observer.on_start(start_step, cfg.train.total_steps, n);
+    if opts.resume {
+        let last = run.state.last_eval_step.zip(
+            run.state
+                .last_eval
+                .map(|a| EvalMetrics::from_array(&a.map(|n| n.0))),
+        );
+        run.observer
+            .on_resumed(start_step, last.as_ref().map(|(s, m)| (*s, m)));
+    }
     let stop = opts.stop.clone();
     // An evaluation abandoned before the checkpoint comes first.
     let mut stopped = run.state.eval_pending && !run.evaluate_and_advance(true)?;
