@@ -153,10 +153,20 @@ pub struct PolicyConfig {
     /// sees the course). The actor, and so every exported policy, is unchanged.
     #[serde(skip_serializing_if = "is_zero")]
     pub critic_course: usize,
+    /// Scale of the initial `μ`-head weights, in [0, 1] (default 1: the faithful Glorot init;
+    /// CleanRL's PPO uses 0.01). A small scale starts every observation at the centre of the
+    /// action range (with `squash`, the middle of `[action_low, action_high]`), so the first
+    /// rollouts explore around one action instead of a random linear map of the observation.
+    #[serde(skip_serializing_if = "is_one")]
+    pub mean_init_scale: f64,
 }
 
 fn is_zero(v: &usize) -> bool {
     *v == 0
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 
 /// Sample → env action map (see [`crate::policy::ActionSquash`]).
@@ -339,6 +349,7 @@ impl Default for PolicyConfig {
             action_high: Vec::new(),
             obs_norm: false,
             critic_course: 0,
+            mean_init_scale: 1.0,
         }
     }
 }
@@ -560,6 +571,7 @@ impl TrainConfig {
         }
         crate::error::ensure_finite("policy.log_std_init", p.log_std_init)?;
         count("policy.critic_course", p.critic_course as u64, 0, 64)?;
+        in_range("policy.mean_init_scale", p.mean_init_scale, 0.0, 1.0)?;
         if p.squash == SquashKind::None && !(p.action_low.is_empty() && p.action_high.is_empty()) {
             return Err(Error::invalid(
                 "policy.action_low/action_high",

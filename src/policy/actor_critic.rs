@@ -248,6 +248,15 @@ impl<T: Real> ActorCritic<T> {
         Ok(ac)
     }
 
+    /// Multiply the `μ` rows of the actor's head (weights, not biases) by `factor`
+    /// (`policy.mean_init_scale`; 1 leaves them bit for bit).
+    pub fn scale_mean_head(&mut self, factor: f64) {
+        let head = &self.actor.layers()[self.actor.layers().len() - 1];
+        let mu = head.weight..head.weight + self.spec.action_dim * head.in_dim;
+        let f = T::of(factor);
+        self.params[mu].iter_mut().for_each(|w| *w = *w * f);
+    }
+
     /// The sizes this pair was built from.
     pub fn spec(&self) -> &ActorCriticSpec {
         &self.spec

@@ -81,10 +81,11 @@ impl Learner {
     /// Fresh networks (Glorot init from stream 0 of `cfg.seed`) for an env of these sizes.
     pub fn new(cfg: &TrainConfig, obs_dim: usize, action_dim: usize) -> Result<Self> {
         cfg.validate_for_env(obs_dim, action_dim)?;
-        let net = ActorCritic::<f32>::new(
+        let mut net = ActorCritic::<f32>::new(
             &cfg.network_spec(obs_dim, action_dim),
             &mut stream(cfg.seed, STREAM_INIT),
         )?;
+        net.scale_mean_head(cfg.policy.mean_init_scale);
         let p = &cfg.ppo;
         let n = p.num_envs;
         let demo = match &cfg.imitation {

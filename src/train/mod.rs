@@ -11,6 +11,7 @@ pub mod rollout_buffer;
 pub mod run;
 pub mod tensorboard;
 pub mod throughput;
+pub mod time_to_fly;
 pub mod warm_start;
 
 pub use run::{train, Silent, TrainObserver, TrainOptions, TrainSummary};

@@ -61,6 +61,7 @@ use crate::eval::protocol::{evaluate, EvalMetrics};
 use crate::io::json_f64::Num;
 use crate::io::write_atomic;
 use crate::policy::streams::{stream, STREAM_EVAL, STREAM_POLICY, STREAM_SHUFFLE};
+use crate::policy::Policy;
 use crate::train::curriculum::CurriculumState;
 use crate::train::learner::{Learner, PhaseTimes};
 use crate::train::learner_checkpoint;
@@ -91,6 +92,12 @@ pub trait TrainObserver {
     fn on_update(&mut self, _step: u64, _stats: &UpdateStats, _episodes: &EpisodeAccumulator) {}
     /// An evaluation finished at `step`.
     fn on_eval(&mut self, _step: u64, _metrics: &EvalMetrics) {}
+    /// Called just after [`Self::on_eval`] with a copy of the policy that evaluation measured,
+    /// for an observer that flies it further (`flyonic bench time-to-fly` confirms it on the
+    /// test set). An error stops the run.
+    fn on_eval_policy(&mut self, _step: u64, _metrics: &EvalMetrics, _policy: &mut Policy) -> Result<()> {
+        Ok(())
+    }
     /// The run's metrics files in `out` gained an evaluation row (called just before
     /// [`Self::on_eval`]): the moment to redraw what is drawn from them, such as the run's plots.
     /// `phases` holds the vector step at which each phase after the first began, with its name. An error stops the run.

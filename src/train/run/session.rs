@@ -215,6 +215,7 @@ impl Run<'_> {
         }
         self.observer.on_metrics_written(&self.out, &self.phase_marks())?;
         self.observer.on_eval(step, &m);
+        self.observer.on_eval_policy(step, &m, &mut policy)?;
         Ok(true)
     }
 
