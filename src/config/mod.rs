@@ -55,10 +55,10 @@ pub const DEFAULT_CONFIG_TOML: &str =
 /// What `flyonic train` prints when it runs the built-in default: the recipe and when it is
 /// expected to fly (measured, docs/training.md "The quick default").
 pub const BUILTIN_NOTE: &str = "built-in quick recipe (configs/quickstart.toml): the 3D quadrotor, \
-slow phase, evaluated on the 200 test courses every 50 k vector steps. Expected: ≥ 90 % success from \
-about 1 M vector steps (8 M transitions: ~5 min on 2 idle cores at ~30 k transitions/s; 94–99 % from \
-there to 3 M). The run goes on to 10 M vector steps: Ctrl-C whenever it flies well enough (a checkpoint \
-is written). The faithful paper setup: flyonic train configs/quadrotor3d_slow.toml";
+slow phase, evaluated on the 200 test courses every 10 k vector steps (640 k transitions, a few \
+seconds). Expected: ≥ 90 % success after NOTE_SPREAD. The run goes on to 1.5 M vector steps: Ctrl-C \
+whenever it flies well enough (a checkpoint is written). The faithful paper setup: flyonic train \
+configs/quadrotor3d_slow.toml";
 
 /// Default of `train.max_memory_gib`.
 pub const DEFAULT_MAX_MEMORY_GIB: f64 = 8.0;
@@ -895,24 +895,20 @@ mod tests {
         assert_eq!(b.env.get("env"), faithful.env.get("env"));
         assert_eq!(b.env.get("phase"), faithful.env.get("phase"));
         assert_eq!((b.eval.episodes, b.eval.seed), (200, faithful.eval.seed));
-        // The first evaluation after 50 k vector steps × 8 envs = 400 k transitions (seconds, not
-        // the faithful 100 k-step interval).
-        assert_eq!(b.eval.every * b.ppo.num_envs as u64, 400_000);
+        // The first evaluation after 10 k vector steps × 64 envs = 640 k transitions (a few
+        // CPU-seconds, not the faithful 100 k-step interval).
+        assert_eq!(b.eval.every * b.ppo.num_envs as u64, 640_000);
         assert!(b.eval.deterministic && b.policy.obs_norm);
-        // The recipe of the recorded run (results/quadrotor3d_slow_improved), which it repeats: every
-        // key of that config but the evaluation interval, the thread count and the rotation
-        // coefficients (the recorded run used the original's quotients).
-        let improved = TrainConfig::from_toml_str(
-            include_str!(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/configs/quadrotor3d_slow_improved.toml"
-            )),
-            Path::new("quadrotor3d_slow_improved.toml"),
-        )
-        .unwrap();
-        let mut same = b.clone();
-        same.env.remove("rotation_coefficients");
-        assert_eq!(same.resume_differences(&improved), Vec::<String>::new());
+        // The recipe of issue #29 (docs/training.md, "The quick default"): a small network, many
+        // short rollouts, a constant learning rate, a μ head that starts near zero and an action
+        // range whose middle is the hover command (HoverController; tests/suite/quick_default.rs
+        // checks it against the model).
+        assert_eq!(b.policy.hidden, vec![64, 64]);
+        assert_eq!((b.ppo.num_envs, b.ppo.rollout_steps), (64, 128));
+        assert_eq!((b.ppo.lr, b.ppo.lr_schedule), (1e-3, LrSchedule::Constant));
+        assert_eq!(b.policy.mean_init_scale, 0.01);
+        let mid = (b.policy.action_low[0] + b.policy.action_high[0]) / 2.0;
+        assert!((mid - 1.6948607235617068).abs() < 1e-12, "{mid}");
         assert_eq!(
             b.env.get("rotation_coefficients").and_then(|v| v.as_str()),
             Some("quotient")
@@ -946,6 +942,13 @@ mod tests {
         assert!(e.contains("env.env"), "{e}");
         let e = parse("[ppo]\nlr = -1.0\n").unwrap_err().to_string();
         assert!(e.contains("ppo.lr"), "{e}");
+        let e = parse("[policy]\nmean_init_scale = 2.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("policy.mean_init_scale") && e.contains("[0, 1]"),
+            "{e}"
+        );
     }
 
     #[test]

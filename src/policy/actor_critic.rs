@@ -347,6 +347,23 @@ mod tests {
     }
 
     #[test]
+    fn scaling_the_mean_head_touches_only_the_mu_weights() {
+        let spec = spec_3d();
+        let a = ActorCritic::<f32>::new(&spec, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        let mut b = a.clone();
+        b.scale_mean_head(0.5);
+        let head = &a.actor().layers()[a.actor().layers().len() - 1];
+        let mu = head.weight..head.weight + spec.action_dim * head.in_dim;
+        for (i, (x, y)) in a.params.iter().zip(&b.params).enumerate() {
+            let want = if mu.contains(&i) { x * 0.5 } else { *x };
+            assert_eq!(*y, want, "parameter {i}");
+        }
+        let mut c = a.clone();
+        c.scale_mean_head(1.0);
+        assert_eq!(c.params, a.params);
+    }
+
+    #[test]
     fn the_3d_networks_have_the_papers_sizes() {
         // Actor: 21·256+256 + 256·256+256 + 2·(256·4+4) = 5632 + 65792 + 2056 = 73480;
         // critic: 5632 + 65792 + 257 = 71681.

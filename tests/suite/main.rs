@@ -34,6 +34,7 @@ mod pid_controller;
 mod plan;
 mod plots;
 mod ppo_transcription;
+mod quick_default;
 mod reference_starts;
 mod replay_validation;
 mod results_reproduce;
