@@ -229,29 +229,34 @@ fn time_to_fly(a: TimeToFlyArgs) -> flyonic::Result<ExitCode> {
     let last = a.first_seed.checked_add(a.seeds - 1).ok_or_else(|| {
         flyonic::Error::invalid("--first-seed", a.first_seed, "the seeds must stay below 2^64")
     })?;
-    let header = format!(
+    let opts = |label: &str| TimeToFlyOptions {
+        target: a.target,
+        cap_cpu_s: a.cap_cpu_s,
+        out_dir: out.join(label),
+    };
+    opts("").validate()?;
+    println!(
         "{:<10} {:>5} {:>12} {:>8} {:>8} {:>6}  success stochastic / deterministic",
         "recipe", "seed", "transitions", "CPU-s", "wall-s", "evals"
     );
-    println!("{header}");
     let mut tables = Vec::new();
-    for (label, cfg) in &recipes {
-        let opts = TimeToFlyOptions {
-            target: a.target,
-            cap_cpu_s: a.cap_cpu_s,
-            out_dir: out.join(label),
-        };
-        let mut results = Vec::new();
-        for seed in a.first_seed..=last {
-            let r = ttf::time_to_fly(cfg, seed, &opts, &mut |m| eprintln!("{label} {m}"))?;
-            println!("{}", seed_row(label, &r));
-            results.push(r);
+    let mut run_all = || -> flyonic::Result<()> {
+        for (label, cfg) in &recipes {
+            let mut results = Vec::new();
+            for seed in a.first_seed..=last {
+                let r = ttf::time_to_fly(cfg, seed, &opts(label), &mut |m| eprintln!("{label} {m}"))?;
+                println!("{}", seed_row(label, &r));
+                results.push(r);
+            }
+            tables.push((*label, results));
         }
-        tables.push((*label, results));
-    }
-    if temporary {
+        Ok(())
+    };
+    let outcome = run_all();
+    if temporary && out.exists() {
         std::fs::remove_dir_all(&out).map_err(|e| flyonic::Error::io(&out, e))?;
     }
+    outcome?;
     println!();
     for (label, results) in &tables {
         println!("{}", summary_line(label, results, a.target, a.cap_cpu_s));

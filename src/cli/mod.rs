@@ -21,7 +21,7 @@ mod view;
 ///
 /// Start here:
 ///   flyonic train                                  quick default: the 3D quadrotor flies (≥ 90 % success)
-///                                                  after ~5 min on 2 cores; Ctrl-C when satisfied
+///                                                  after 20–31 CPU-seconds (seeds 1–5); Ctrl-C when satisfied
 ///   flyonic eval runs/quickstart/checkpoint.safetensors
 ///   flyonic fly --controller runs/quickstart/checkpoint.safetensors --deterministic --out runs/fly
 ///   flyonic train configs/quadrotor3d_slow.toml    the faithful paper setup (40 M vector steps, ~3 h)

@@ -38,7 +38,7 @@ at once (status 130, the last checkpoint stays). --resume continues exactly. One
 output directory: a second is refused while OUT/.lock is held.")]
 pub struct TrainArgs {
     /// Training config (TOML). Default: the built-in quick recipe configs/quickstart.toml (the 3D
-    /// slow phase that flies within minutes); the faithful paper setup is
+    /// slow phase that flies within a minute of CPU time); the faithful paper setup is
     /// configs/quadrotor3d_slow.toml.
     #[arg(value_name = "CONFIG")]
     config: Option<PathBuf>,

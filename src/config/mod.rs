@@ -47,7 +47,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The built-in default run of `flyonic train` without a CONFIG: the quick 3D slow-phase recipe
-/// `configs/quickstart.toml` (flies within minutes; see docs/training.md). The per-key defaults of
+/// `configs/quickstart.toml` (flies within a minute of CPU time; see docs/training.md). The per-key defaults of
 /// [`TrainConfig`] stay the faithful setup (`configs/quadrotor3d_slow.toml`).
 pub const DEFAULT_CONFIG_TOML: &str =
     include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/quickstart.toml"));
@@ -56,7 +56,8 @@ pub const DEFAULT_CONFIG_TOML: &str =
 /// expected to fly (measured, docs/training.md "The quick default").
 pub const BUILTIN_NOTE: &str = "built-in quick recipe (configs/quickstart.toml): the 3D quadrotor, \
 slow phase, evaluated on the 200 test courses every 10 k vector steps (640 k transitions, a few \
-seconds). Expected: ≥ 90 % success after NOTE_SPREAD. The run goes on to 1.5 M vector steps: Ctrl-C \
+seconds). Expected: ≥ 90 % success after 60–80 k vector steps (3.8–5.1 M transitions, 21–31 \
+CPU-seconds for seeds 1–5; about as many seconds on an idle core). The run goes on to 1.5 M vector steps: Ctrl-C \
 whenever it flies well enough (a checkpoint is written). The faithful paper setup: flyonic train \
 configs/quadrotor3d_slow.toml";
 
@@ -500,7 +501,7 @@ impl TrainConfig {
     }
 
     /// The built-in default of `flyonic train` without a CONFIG: `configs/quickstart.toml`, the
-    /// 3D slow phase with the improved recipe (≥ 90 % success after about 1 M vector steps).
+    /// 3D slow phase with the recipe of issue #29 (docs/training.md, "The quick default").
     pub fn builtin() -> Self {
         Self::from_toml_str(
             DEFAULT_CONFIG_TOML,

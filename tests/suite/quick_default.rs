@@ -45,3 +45,31 @@ fn the_quick_default_flies_after_a_short_run() {
         m.mean_return
     );
 }
+
+#[test]
+fn bench_time_to_fly_names_a_bad_flag() {
+    for (args, flag) in [
+        (vec!["bench", "time-to-fly", "--target", "1.5"], "--target"),
+        (vec!["bench", "time-to-fly", "--cap-cpu-s", "0"], "--cap-cpu-s"),
+        (vec!["bench", "time-to-fly", "--seeds", "0"], "--seeds"),
+        (
+            vec![
+                "bench",
+                "time-to-fly",
+                "--first-seed",
+                "18446744073709551615",
+                "--seeds",
+                "2",
+            ],
+            "--first-seed",
+        ),
+    ] {
+        let (code, _, err) = crate::run_flyonic(&args);
+        assert_eq!(
+            code,
+            Some(if flag == "--seeds" { 2 } else { 1 }),
+            "{args:?}: {err}"
+        );
+        assert!(err.contains(flag), "{args:?}: {err}");
+    }
+}
