@@ -248,6 +248,15 @@ impl<T: Real> ActorCritic<T> {
         Ok(ac)
     }
 
+    /// Multiply the `μ` rows of the actor's head (weights, not biases) by `factor`
+    /// (`policy.mean_init_scale`; 1 leaves them bit for bit).
+    pub fn scale_mean_head(&mut self, factor: f64) {
+        let head = &self.actor.layers()[self.actor.layers().len() - 1];
+        let mu = head.weight..head.weight + self.spec.action_dim * head.in_dim;
+        let f = T::of(factor);
+        self.params[mu].iter_mut().for_each(|w| *w = *w * f);
+    }
+
     /// The sizes this pair was built from.
     pub fn spec(&self) -> &ActorCriticSpec {
         &self.spec
@@ -335,6 +344,23 @@ mod tests {
             log_std_init: 0.0,
             critic_extra: 0,
         }
+    }
+
+    #[test]
+    fn scaling_the_mean_head_touches_only_the_mu_weights() {
+        let spec = spec_3d();
+        let a = ActorCritic::<f32>::new(&spec, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        let mut b = a.clone();
+        b.scale_mean_head(0.5);
+        let head = &a.actor().layers()[a.actor().layers().len() - 1];
+        let mu = head.weight..head.weight + spec.action_dim * head.in_dim;
+        for (i, (x, y)) in a.params.iter().zip(&b.params).enumerate() {
+            let want = if mu.contains(&i) { x * 0.5 } else { *x };
+            assert_eq!(*y, want, "parameter {i}");
+        }
+        let mut c = a.clone();
+        c.scale_mean_head(1.0);
+        assert_eq!(c.params, a.params);
     }
 
     #[test]
