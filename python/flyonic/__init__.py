@@ -8,7 +8,7 @@ protocol and training. Everything runs in the Rust library; see docs/python.md.
 from ._native import __version__
 
 # Environments and registration (flyonic/envs.py, flyonic/vector.py, flyonic/render.py)
-from .envs import ENV_IDS, FlyonicEnv, make, register_envs
+from .envs import ENV_IDS, RECIPES, FlyonicEnv, make, make_vec, register_envs
 from .vector import VectorEnv
 
 register_envs()
@@ -19,5 +19,7 @@ from .evaluation import evaluate
 from .training import load_config, train
 from .controller import PidController
 
-__all__ = ["__version__", "ENV_IDS", "FlyonicEnv", "VectorEnv", "make", "Policy", "evaluate", "load_config", "train", "PidController"]
+# flyonic.sb3 (a Stable-Baselines3 VecEnv) is imported on its own: `import flyonic.sb3`.
+
+__all__ = ["__version__", "ENV_IDS", "RECIPES", "FlyonicEnv", "VectorEnv", "make", "make_vec", "Policy", "evaluate", "load_config", "train", "PidController"]
 

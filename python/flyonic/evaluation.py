@@ -22,18 +22,25 @@ def evaluate(
     deterministic: bool = False,
     threads: Optional[int] = None,
     num_envs: Optional[int] = None,
+    strict_actions: bool = True,
+    normalize_actions: bool = False,
 ) -> Dict[str, Any]:
     """Evaluate ``policy`` on ``episodes`` test episodes; returns the dict of ``flyonic eval --json``.
 
     ``policy``: a :class:`flyonic.Policy` (flown by the Rust forward pass exactly as ``flyonic eval``
     does), a :class:`flyonic.PidController` (as ``flyonic eval --controller NAME``, one fresh
     controller per env) or a callable taking a float64 array of observations of shape ``(num_envs, obs_dim)`` and
-    returning actions of shape ``(num_envs, action_dim)``; it is called once per vector step.
+    returning actions of shape ``(num_envs, action_dim)``; it is called once per vector step. Its
+    actions follow the env's rule: with ``strict_actions`` (default) an action outside the action
+    space (in its own precision) is a ``ValueError`` naming ``actions[i][j]``, without it goes to the
+    env unchanged; ``normalize_actions=True`` takes them in [-1, 1] (as an env made with it).
 
     ``env``: ``None`` (a Policy's own training env), a kind (``"quadrotor3d"``, ``"vtol2d"``,
     ``"office"``, ``"point_mass"``; a Policy's trained phase and observation layout,
     ``final_lookahead``, ``lookahead_targets`` and ``velocity_frame``, are kept), or an env config: a dict,
-    TOML text or a path to a TOML file with the keys of a config's ``[env]`` table.
+    TOML text or a path to a TOML file with the keys of a config's ``[env]`` table; without the
+    ``env`` key it is the Policy's kind (for a callable ``"quadrotor3d"``), as ``flyonic.make(kind,
+    config)`` takes the kind apart from the config.
 
     Defaults come from a Policy's training config (``eval.episodes``, ``eval.seed``,
     ``ppo.num_envs``, ``threads``) and, for a callable, from the built-in 3D slow config
@@ -49,4 +56,6 @@ def evaluate(
     the vehicle.
     """
     actor = policy._native if isinstance(policy, (Policy, PidController)) else policy
-    return _native.evaluate(actor, env, episodes, seed, bool(deterministic), threads, num_envs)
+    return _native.evaluate(
+        actor, env, episodes, seed, bool(deterministic), threads, num_envs, bool(strict_actions), bool(normalize_actions)
+    )

@@ -73,3 +73,10 @@ def frame(points: np.ndarray, reached, r_tol: float, trail: np.ndarray, kind: st
         _polyline(img, trail_px, _PATH)
         _disc(img, trail_px[-1, 0], trail_px[-1, 1], 4.0, _VEHICLE)
     return img
+
+
+def course_frame(course, trail, r_tol: float, kind: str) -> np.ndarray:
+    """The frame of a native env's ``course()`` (points with the dummy point last, reached flags)
+    and the positions flown ``trail`` (the single env's and the vector env's ``render``)."""
+    points, reached = course
+    return frame(points[:-1], reached, r_tol, np.array(trail), kind)

@@ -4,7 +4,7 @@
 use crate::errors::to_py;
 use flyonic::config::TrainConfig;
 use flyonic::env::perturb::config::Scales;
-use flyonic::env::{env_rng, make_env, EndReason, EnvConfig, Environment, StepInfo};
+use flyonic::env::{env_rng, make_env, BoxSpace, EndReason, EnvConfig, Environment, StepInfo};
 use flyonic::Error;
 use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray2, PyUntypedArray};
@@ -195,25 +195,58 @@ pub(crate) fn check_shape(
     )))
 }
 
-/// The action bounds of an env and how strictly they are enforced.
+/// The action bounds of an env, how strictly they are enforced and whether actions come
+/// normalised: the one place where actions from Python (env, vector env, evaluated callables) are
+/// checked, with the library's rule (`BoxSpace::admit`, `BoxSpace::from_unit`).
 #[derive(Debug, Clone)]
 pub(crate) struct ActionCheck {
-    pub low: Vec<f64>,
-    pub high: Vec<f64>,
+    /// The range that has an effect (what the env receives).
+    pub space: BoxSpace,
+    /// What the caller's actions must lie in: `space`, or `[-1, 1]` with `normalized`.
+    pub bounds: BoxSpace,
     pub names: &'static [&'static str],
-    /// Reject finite actions outside `[low, high]` (else they go to the env unchanged, which
-    /// clamps them as the Rust API does).
+    /// Reject finite actions outside `bounds` (else they go to the env unchanged, which clamps
+    /// them as the Rust API does; normalised ones are mapped and clipped to `space`).
     pub strict: bool,
+    /// Actions are in `[-1, 1]`, mapped linearly onto `space` (−1 → low, +1 → high).
+    pub normalized: bool,
 }
 
 impl ActionCheck {
-    /// Check one action or a row-major batch of them (`batched` puts the row index into the
-    /// field name). Non-finite entries are errors, and with `strict` entries outside the box.
-    pub fn check(&self, actions: &[f64], batched: bool) -> PyResult<()> {
-        for (row, action) in actions.chunks_exact(self.low.len()).enumerate() {
-            for (j, ((&a, &lo), &hi)) in action.iter().zip(&self.low).zip(&self.high).enumerate() {
-                let finite = a.is_finite();
-                if finite && (!self.strict || (lo <= a && a <= hi)) {
+    /// The checks of actions for `space` (entries `names`).
+    pub fn new(space: BoxSpace, names: &'static [&'static str], strict: bool, normalized: bool) -> Self {
+        let d = space.dim();
+        let bounds = if normalized {
+            BoxSpace {
+                low: vec![-1.0; d],
+                high: vec![1.0; d],
+            }
+        } else {
+            space.clone()
+        };
+        ActionCheck {
+            space,
+            bounds,
+            names,
+            strict,
+            normalized,
+        }
+    }
+
+    /// Check one action or a row-major batch of them in place (`batched` puts the row index into
+    /// the field name) and turn them into what the env receives. Non-finite entries are errors, and
+    /// with `strict` entries outside `bounds` in their own precision (float32 roundings of a bound
+    /// are the bound); normalised actions are then mapped onto `space`.
+    pub fn apply(&self, actions: &mut [f64], batched: bool) -> PyResult<()> {
+        for (row, action) in actions.chunks_exact_mut(self.space.dim()).enumerate() {
+            for (j, a) in action.iter_mut().enumerate() {
+                let admitted = match (a.is_finite(), self.strict) {
+                    (false, _) => None,
+                    (true, true) => self.bounds.admit(j, *a),
+                    (true, false) => Some(*a),
+                };
+                if let Some(v) = admitted {
+                    *a = if self.normalized { self.space.from_unit(j, v) } else { v };
                     continue;
                 }
                 let field = if batched {
@@ -221,12 +254,18 @@ impl ActionCheck {
                 } else {
                     format!("action[{j}] ({})", self.names[j])
                 };
-                let allowed = if finite {
-                    format!("must lie in the action space [{lo}, {hi}] (the range that has an effect; clip to it)")
-                } else {
-                    "must be a finite number".into()
+                let (lo, hi) = (self.bounds.low[j], self.bounds.high[j]);
+                let allowed = match (a.is_finite(), self.normalized) {
+                    (false, _) => "must be a finite number".into(),
+                    (true, false) => format!(
+                        "must lie in the action space [{lo}, {hi}] (the range that has an effect; clip to it)"
+                    ),
+                    (true, true) => format!(
+                        "must lie in the normalised action space [-1, 1] (mapped onto [{}, {}]; clip to it)",
+                        self.space.low[j], self.space.high[j]
+                    ),
                 };
-                return Err(to_py(Error::invalid(field, a, allowed)));
+                return Err(to_py(Error::invalid(field, *a, allowed)));
             }
         }
         Ok(())
@@ -298,8 +337,13 @@ pub(crate) fn summary_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound
     Ok(d)
 }
 
-/// Sizes, names and bounds of an env, for the Python spaces.
-pub(crate) fn spec_dict<'py>(py: Python<'py>, env: &dyn Environment) -> PyResult<Bound<'py, PyDict>> {
+/// Sizes, names and bounds of an env, for the Python spaces: `action_low`/`action_high` are what
+/// `check` admits (the effective range, or `[-1, 1]` with normalised actions).
+pub(crate) fn spec_dict<'py>(
+    py: Python<'py>,
+    env: &dyn Environment,
+    check: &ActionCheck,
+) -> PyResult<Bound<'py, PyDict>> {
     let s = env.spec();
     let d = PyDict::new(py);
     d.set_item("kind", s.kind.name())?;
@@ -313,14 +357,10 @@ pub(crate) fn spec_dict<'py>(py: Python<'py>, env: &dyn Environment) -> PyResult
         "observation_high",
         PyArray1::from_slice(py, &s.observation_space.high),
     )?;
-    d.set_item(
-        "action_low",
-        PyArray1::from_slice(py, &s.effective_action_space.low),
-    )?;
-    d.set_item(
-        "action_high",
-        PyArray1::from_slice(py, &s.effective_action_space.high),
-    )?;
+    d.set_item("action_low", PyArray1::from_slice(py, &check.bounds.low))?;
+    d.set_item("action_high", PyArray1::from_slice(py, &check.bounds.high))?;
+    d.set_item("normalized_actions", check.normalized)?;
+    d.set_item("strict_actions", check.strict)?;
     d.set_item(
         "declared_action_low",
         PyArray1::from_slice(py, &s.action_space.low),
@@ -344,14 +384,9 @@ pub(crate) fn spec_dict<'py>(py: Python<'py>, env: &dyn Environment) -> PyResult
 }
 
 /// The checks of one env's actions.
-pub(crate) fn action_check(env: &dyn Environment, strict: bool) -> ActionCheck {
+pub(crate) fn action_check(env: &dyn Environment, strict: bool, normalized: bool) -> ActionCheck {
     let s = env.spec();
-    ActionCheck {
-        low: s.effective_action_space.low,
-        high: s.effective_action_space.high,
-        names: s.action_names,
-        strict,
-    }
+    ActionCheck::new(s.effective_action_space, s.action_names, strict, normalized)
 }
 
 /// One flyonic environment. Courses are drawn from `env_rng(seed, stream)`
@@ -374,19 +409,21 @@ impl NativeEnv {
 
 #[pymethods]
 impl NativeEnv {
-    /// `kind` ("quadrotor3d", "vtol2d", "office") with `config` (see `env_config`).
+    /// `kind` ("quadrotor3d", "vtol2d", "office") with `config` (see `env_config`);
+    /// `normalize_actions`: actions in `[-1, 1]`, mapped onto the action space.
     #[new]
-    #[pyo3(signature = (kind, config=None, origin="config", strict_actions=true))]
+    #[pyo3(signature = (kind, config=None, origin="config", strict_actions=true, normalize_actions=false))]
     fn new(
         kind: &str,
         config: Option<&Bound<'_, PyAny>>,
         origin: &str,
         strict_actions: bool,
+        normalize_actions: bool,
     ) -> PyResult<Self> {
         let cfg = env_config(kind, config, origin)?;
         let env = make_env(&cfg).map_err(to_py)?;
-        let check = action_check(env.as_ref(), strict_actions);
-        let action = vec![0.0; check.low.len()];
+        let check = action_check(env.as_ref(), strict_actions, normalize_actions);
+        let action = vec![0.0; check.space.dim()];
         Ok(NativeEnv {
             env: Mutex::new(env),
             rng: env_rng(0, 0),
@@ -397,7 +434,26 @@ impl NativeEnv {
 
     /// Sizes, names, bounds and config of the env.
     fn spec<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        spec_dict(py, self.env().as_ref())
+        spec_dict(py, self.env().as_ref(), &self.check)
+    }
+
+    /// The course RNG and the episode in progress as JSON text (`Environment::save_state`), for
+    /// pickling and copying.
+    fn get_state(&self) -> PyResult<String> {
+        let state = serde_json::json!({"rng": self.rng, "episode": self.env().save_state()});
+        serde_json::to_string(&state).map_err(|e| to_py(Error::Other(e.to_string())))
+    }
+
+    /// Restore `get_state` of an env built with the same arguments (a `ValueError` naming what
+    /// does not fit otherwise; the env unchanged).
+    fn set_state(&mut self, state: &str) -> PyResult<()> {
+        let bad = |e: String| to_py(Error::invalid("state", "the given text", e));
+        let mut v: serde_json::Value = serde_json::from_str(state).map_err(|e| bad(e.to_string()))?;
+        let rng: ChaCha8Rng = serde_json::from_value(v["rng"].take()).map_err(|e| bad(format!("rng: {e}")))?;
+        let env = self.env.get_mut().unwrap_or_else(|e| e.into_inner());
+        env.load_state(&v["episode"]).map_err(to_py)?;
+        self.rng = rng;
+        Ok(())
     }
 
     /// Start an episode: with `seed`, restart the course RNG at `env_rng(seed, stream)` first;
@@ -446,7 +502,7 @@ impl NativeEnv {
         let a = f64_array(action, "action")?;
         check_shape(&a, &[self.action.len()], "action", self.check.names)?;
         copy_into(&a, &mut self.action);
-        self.check.check(&self.action, false)?;
+        self.check.apply(&mut self.action, false)?;
         let env = self.env.get_mut().unwrap_or_else(|e| e.into_inner());
         let drawn = env.drawn();
         let s = env.step(&self.action).map_err(to_py)?;
@@ -464,16 +520,24 @@ impl NativeEnv {
     /// The waypoints of the episode, (N + 1) × 3 (the last one is the dummy point), and which of
     /// them have been reached.
     fn course<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyArray2<f64>>, Vec<bool>)> {
-        let env = self.env();
-        let c = env.course();
-        let rows: Vec<Vec<f64>> = c.points().iter().map(|p| vec![p.x, p.y, p.z]).collect();
-        let points = if rows.is_empty() {
-            PyArray2::zeros(py, [0, 3], false)
-        } else {
-            PyArray2::from_vec2(py, &rows)?
-        };
-        Ok((points, c.reached().to_vec()))
+        course_arrays(py, self.env().as_ref())
     }
+}
+
+/// The waypoints of `env`'s episode, (N + 1) × 3 (the last one is the dummy point), and which of
+/// them have been reached.
+pub(crate) fn course_arrays<'py>(
+    py: Python<'py>,
+    env: &dyn Environment,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Vec<bool>)> {
+    let c = env.course();
+    let rows: Vec<Vec<f64>> = c.points().iter().map(|p| vec![p.x, p.y, p.z]).collect();
+    let points = if rows.is_empty() {
+        PyArray2::zeros(py, [0, 3], false)
+    } else {
+        PyArray2::from_vec2(py, &rows)?
+    };
+    Ok((points, c.reached().to_vec()))
 }
 
 /// The text of the config file `path`, read as the CLI reads one (`flyonic::io::read_config_text`:

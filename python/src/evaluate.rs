@@ -4,8 +4,9 @@
 //! with the observations of all envs.
 
 use crate::controller::NativePid;
+use crate::env::ActionCheck;
 use crate::errors::{no_panic, to_py};
-use crate::policy::{check_finite, NativePolicy};
+use crate::policy::NativePolicy;
 use crate::train::{toml_source, TomlSource};
 use flyonic::config::TrainConfig;
 use flyonic::control::fly_episodes;
@@ -21,8 +22,14 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The `[env]` table that `env` names: `None` for the policy's own, a kind name (the trained phase
-/// and observation layout kept, as `flyonic eval --env KIND`), a dict, TOML text or a path to an env TOML file.
-fn env_table(env: Option<&Bound<'_, PyAny>>, trained: Option<&toml::Table>) -> PyResult<toml::Table> {
+/// and observation layout kept, as `flyonic eval --env KIND`), a dict, TOML text or a path to an env
+/// TOML file. A table without the `env` key is of kind `default_kind` (as `flyonic.make(kind,
+/// config)` takes the kind apart from the config).
+fn env_table(
+    env: Option<&Bound<'_, PyAny>>,
+    trained: Option<&toml::Table>,
+    default_kind: &str,
+) -> PyResult<toml::Table> {
     let Some(env) = env else {
         return trained.cloned().ok_or_else(|| {
             PyTypeError::new_err(
@@ -37,15 +44,27 @@ fn env_table(env: Option<&Bound<'_, PyAny>>, trained: Option<&toml::Table>) -> P
             return Ok(env_table_for_kind(trained.unwrap_or(&empty), &kind));
         }
     }
-    match toml_source(env, "env")? {
+    let mut table: toml::Table = match toml_source(env, "env")? {
         TomlSource::Text { text, origin } => toml::from_str(&text)
-            .map_err(|e| PyValueError::new_err(format!("env ({}): {e}", origin.display()))),
-        TomlSource::File(path) => read_env_table(&path).map_err(to_py),
-    }
+            .map_err(|e| PyValueError::new_err(format!("env ({}): {e}", origin.display())))?,
+        TomlSource::File(path) => read_env_table(&path).map_err(to_py)?,
+    };
+    table
+        .entry("env")
+        .or_insert_with(|| toml::Value::String(default_kind.into()));
+    Ok(table)
 }
 
-/// Call the user's policy on an `(n, obs_dim)` batch and copy its `(n, action_dim)` answer into `actions`.
-fn call_actor(py: Python<'_>, f: &Py<PyAny>, obs: &[f64], od: usize, actions: &mut [f64]) -> PyResult<()> {
+/// Call the user's policy on an `(n, obs_dim)` batch and copy its `(n, action_dim)` answer into
+/// `actions`, checked and mapped by `check` as the env's `step` checks them.
+fn call_actor(
+    py: Python<'_>,
+    f: &Py<PyAny>,
+    obs: &[f64],
+    od: usize,
+    check: &ActionCheck,
+    actions: &mut [f64],
+) -> PyResult<()> {
     let n = obs.len() / od;
     let na = actions.len() / n;
     let o = PyArray1::from_slice(py, obs).reshape([n, od])?;
@@ -61,10 +80,8 @@ fn call_actor(py: Python<'_>, f: &Py<PyAny>, obs: &[f64], od: usize, actions: &m
             arr.shape()
         )));
     }
-    let a = arr.as_slice()?;
-    check_finite("policy callable's actions", a, na)?;
-    actions.copy_from_slice(a);
-    Ok(())
+    actions.copy_from_slice(arr.as_slice()?);
+    check.apply(actions, true)
 }
 
 /// A metric as `flyonic eval --json` writes it: `None` (null) where it is not finite.
@@ -74,7 +91,7 @@ fn num(x: f64) -> Option<f64> {
 
 /// Fly the test episodes; see `flyonic.evaluate` (evaluation.py) for the arguments.
 #[pyfunction]
-#[pyo3(signature = (actor, env=None, episodes=None, seed=None, deterministic=false, threads=None, num_envs=None))]
+#[pyo3(signature = (actor, env=None, episodes=None, seed=None, deterministic=false, threads=None, num_envs=None, strict_actions=true, normalize_actions=false))]
 #[allow(clippy::too_many_arguments)]
 fn evaluate<'py>(
     py: Python<'py>,
@@ -85,6 +102,8 @@ fn evaluate<'py>(
     deterministic: bool,
     threads: Option<usize>,
     num_envs: Option<usize>,
+    strict_actions: bool,
+    normalize_actions: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut policy = actor.cast::<NativePolicy>().ok().map(|p| p.borrow_mut());
     let pid = actor.cast::<NativePid>().ok().map(|p| p.borrow().preset);
@@ -104,7 +123,8 @@ fn evaluate<'py>(
     };
     // A policy's default: its run's evaluation env (`[eval] env` over `[env]`), as `flyonic eval`.
     let own = policy.as_ref().map(|p| p.loaded.config.eval_env_table());
-    let table = env_table(env, own.as_ref())?;
+    let default_kind = cfg.env.get("env").and_then(|v| v.as_str()).unwrap_or("quadrotor3d");
+    let table = env_table(env, own.as_ref(), default_kind)?;
     let k = match episodes.map(|e| e.extract::<usize>()) {
         Some(Ok(k)) => k,
         // Negative or beyond usize.
@@ -158,11 +178,13 @@ fn evaluate<'py>(
         None => {
             let f: Py<PyAny> = actor.clone().unbind();
             let od = venv.obs_dim();
+            let (space, names) = choice.effective_action_space().map_err(to_py)?;
+            let check = ActionCheck::new(space, names, strict_actions, normalize_actions);
             let mut raised: Option<PyErr> = None;
             let res = py.detach(|| {
                 no_panic(|| {
                     Ok(run_actor_episodes(venv.as_mut(), k, |obs, _, actions| {
-                        Python::attach(|py| call_actor(py, &f, obs, od, actions)).map_err(|e| {
+                        Python::attach(|py| call_actor(py, &f, obs, od, &check, actions)).map_err(|e| {
                             raised = Some(e);
                             flyonic::Error::Other("the policy callable failed".into())
                         })

@@ -17,6 +17,8 @@ mod vec_env;
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The built-in quick recipe (`flyonic train` without a CONFIG), for `flyonic.make(..., recipe=)`.
+    m.add("QUICKSTART_CONFIG", flyonic::config::DEFAULT_CONFIG_TOML)?;
     env::register(m)?;
     vec_env::register(m)?;
     policy::register(m)?;

@@ -3,7 +3,8 @@
 //! numpy arrays it owns; `info` entries are numpy arrays with Gymnasium's `_name` masks.
 
 use crate::env::{
-    action_check, check_shape, copy_into, env_config, f64_array, reason_name, spec_dict, ActionCheck,
+    action_check, check_shape, copy_into, course_arrays, env_config, f64_array, reason_name, spec_dict,
+    ActionCheck,
 };
 use crate::errors::to_py;
 use flyonic::env::{
@@ -84,7 +85,7 @@ impl NativeVecEnv {
     /// `num_envs` envs of `kind` with `config` (as `Env`), on up to `threads` threads (at most one
     /// per 64 envs). `autoreset` is "next_step" or "same_step".
     #[new]
-    #[pyo3(signature = (kind, num_envs, threads=1, config=None, origin="config", autoreset="next_step", strict_actions=true, step_info=true))]
+    #[pyo3(signature = (kind, num_envs, threads=1, config=None, origin="config", autoreset="next_step", strict_actions=true, step_info=true, normalize_actions=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -96,6 +97,7 @@ impl NativeVecEnv {
         autoreset: &str,
         strict_actions: bool,
         step_info: bool,
+        normalize_actions: bool,
     ) -> PyResult<Self> {
         let mode = match autoreset {
             "next_step" => AutoReset::NextStep,
@@ -130,8 +132,8 @@ impl NativeVecEnv {
             )));
         }
         let one = make_env(&cfg).map_err(to_py)?;
-        let check = action_check(one.as_ref(), strict_actions);
-        let (od, ad) = (one.spec().obs_dim(), check.low.len());
+        let check = action_check(one.as_ref(), strict_actions, normalize_actions);
+        let (od, ad) = (one.spec().obs_dim(), check.space.dim());
         let threads = threads.min(num_envs / MIN_ENVS_PER_THREAD).max(1);
         let env = match cfg.env {
             EnvKind::Quadrotor3d | EnvKind::Office => {
@@ -182,7 +184,39 @@ impl NativeVecEnv {
 
     /// Sizes, names, bounds and config of one env.
     fn spec<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        spec_dict(py, make_env(&self.cfg).map_err(to_py)?.as_ref())
+        spec_dict(py, make_env(&self.cfg).map_err(to_py)?.as_ref(), &self.check)
+    }
+
+    /// Every env's RNG stream and episode in progress as JSON text (`VecEnvironment::save_state`;
+    /// `None` before the first reset), for pickling and copying.
+    fn get_state(&self) -> Option<String> {
+        if !self.started {
+            return None;
+        }
+        let env = self.env.lock().unwrap_or_else(|e| e.into_inner());
+        on_vec!(&*env, v => v.save_state()).map(|s| s.to_string())
+    }
+
+    /// Restore `get_state` of a vector env built with the same arguments (a `ValueError` naming
+    /// what does not fit otherwise; the envs unchanged).
+    fn set_state(&mut self, state: &str) -> PyResult<()> {
+        let v: serde_json::Value = serde_json::from_str(state)
+            .map_err(|e| to_py(Error::invalid("state", "the given text", e.to_string())))?;
+        let env = self.env.get_mut().unwrap_or_else(|e| e.into_inner());
+        on_vec!(env, e => e.load_state(&v)).map_err(to_py)?;
+        self.dones.fill(false);
+        self.started = true;
+        Ok(())
+    }
+
+    /// The current position `x_W` of env `i` (3 values).
+    fn position<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.inspect(i, |e| PyArray1::from_slice(py, e.body().x_w.as_slice()))
+    }
+
+    /// The waypoints of env `i`'s episode, (N + 1) × 3, and which of them have been reached.
+    fn course<'py>(&self, py: Python<'py>, i: usize) -> PyResult<(Bound<'py, PyArray2<f64>>, Vec<bool>)> {
+        self.inspect(i, |e| course_arrays(py, e))?
     }
 
     /// Reset every env (with `seed`: env i first restarts at `env_rng(seed, i)`). Returns the
@@ -237,7 +271,7 @@ impl NativeVecEnv {
         let a = f64_array(actions, "actions")?;
         check_shape(&a, &[self.n, self.ad], "actions", self.check.names)?;
         copy_into(&a, &mut self.actions);
-        self.check.check(&self.actions, true)?;
+        self.check.apply(&mut self.actions, true)?;
         let (obs, rewards) = (self.obs.bind(py).clone(), self.rewards.bind(py).clone());
         {
             let (mut o, mut r) = (obs.readwrite(), rewards.readwrite());
@@ -266,6 +300,17 @@ impl NativeVecEnv {
 }
 
 impl NativeVecEnv {
+    /// `f` of env `i` (an `IndexError` unless `i < num_envs`).
+    fn inspect<R>(&self, i: usize, f: impl FnOnce(&dyn flyonic::env::Environment) -> R) -> PyResult<R> {
+        let env = self.env.lock().unwrap_or_else(|e| e.into_inner());
+        on_vec!(&*env, v => v.inspect(i, f)).ok_or_else(|| {
+            pyo3::exceptions::PyIndexError::new_err(format!(
+                "invalid env index {i}: must be in 0..{}",
+                self.n
+            ))
+        })
+    }
+
     /// The `info` of the last reset or step: per-env `StepInfo` arrays (with `step_info`) and,
     /// for envs whose episode ended, `summary` (and with same-step autoreset `final_obs` and
     /// `final_info`), each with its Gymnasium mask `_name`.
@@ -374,6 +419,27 @@ fn info_arrays<'py>(
     column(py, d, intern!(py, "completion_time"), infos, mask, |i| {
         i.completion_time.unwrap_or(f64::NAN)
     })?;
+    reasons(py, d, infos, |_| true, mask)
+}
+
+/// `end_reason` (a string array, "" where `pick` is false or the episode has not ended) and its
+/// mask `_end_reason`.
+fn reasons<'py>(
+    py: Python<'py>,
+    d: &Bound<'py, PyDict>,
+    infos: &[StepInfo],
+    pick: impl Fn(usize) -> bool,
+    mask: &Bound<'py, PyArray1<bool>>,
+) -> PyResult<()> {
+    let np = py.import(intern!(py, "numpy"))?;
+    let out = np.call_method1(intern!(py, "full"), (infos.len(), "", "<U14"))?;
+    for (i, f) in infos.iter().enumerate() {
+        if let Some(r) = reason_name(f.end).filter(|_| pick(i)) {
+            out.set_item(i, r)?;
+        }
+    }
+    d.set_item(intern!(py, "end_reason"), out)?;
+    d.set_item(intern!(py, "_end_reason"), mask)?;
     Ok(())
 }
 
@@ -400,14 +466,7 @@ fn summary_arrays<'py>(
     column(py, d, intern!(py, "truncated"), finals, &mask, |i| {
         i.end == Some(flyonic::env::EndReason::TimeLimit)
     })?;
-    let np = py.import(intern!(py, "numpy"))?;
-    let reasons = np.call_method1(intern!(py, "full"), (finals.len(), "", "<U14"))?;
-    for (i, f) in finals.iter().enumerate().filter(|&(i, _)| ended[i]) {
-        reasons.set_item(i, reason_name(f.end).unwrap_or(""))?;
-    }
-    d.set_item(intern!(py, "end_reason"), reasons)?;
-    d.set_item(intern!(py, "_end_reason"), &mask)?;
-    Ok(())
+    reasons(py, d, finals, |i| ended[i], &mask)
 }
 
 /// Add this file's classes and functions to the module.

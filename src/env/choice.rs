@@ -7,7 +7,7 @@
 
 use crate::env::vec::course_list::CourseVecEnv;
 use crate::env::vec::point_mass::{PointMassConfig, PointMassVec};
-use crate::env::{make_env, EnvConfig, VecEnvironment};
+use crate::env::{make_env, BoxSpace, EnvConfig, VecEnvironment};
 use crate::{Error, Result};
 
 /// Every environment kind a config's `env` key and a checkpoint's `env_kind` may name (an
@@ -96,6 +96,25 @@ impl EnvChoice {
         match self {
             EnvChoice::Flight(c) => c.velocity_frame,
             EnvChoice::PointMass(_) => crate::env::config::VelocityFrame::Body,
+        }
+    }
+
+    /// The range of actions that has an effect and the names of the entries: a flight env's
+    /// [`EnvSpec::effective_action_space`](crate::env::EnvSpec); the point mass's `[-1, 1]^dim`
+    /// (it clamps its action there).
+    pub fn effective_action_space(&self) -> Result<(BoxSpace, &'static [&'static str])> {
+        match self {
+            EnvChoice::Flight(c) => {
+                let s = make_env(c)?.spec();
+                Ok((s.effective_action_space, s.action_names))
+            }
+            EnvChoice::PointMass(c) => Ok((
+                BoxSpace {
+                    low: vec![-1.0; c.dim],
+                    high: vec![1.0; c.dim],
+                },
+                &["u_1", "u_2", "u_3", "u_4"][..c.dim],
+            )),
         }
     }
 

@@ -41,6 +41,33 @@ impl BoxSpace {
                 .zip(self.low.iter().zip(&self.high))
                 .all(|(v, (l, h))| l <= v && v <= h)
     }
+
+    /// The value to use for `a` as component `j`, if `a` lies in its bounds in `a`'s own
+    /// precision: `a` itself inside `[low, high]`; the bound where `a` lies outside but rounds to
+    /// the same float32 as the bound (a float32 action such as `high.astype(float32)` is one
+    /// float32 rounding away from an f64 bound); `None` otherwise (and for NaN). The one rule the
+    /// bindings check actions with.
+    pub fn admit(&self, j: usize, a: f64) -> Option<f64> {
+        let (lo, hi) = (self.low[j], self.high[j]);
+        if lo <= a && a <= hi {
+            return Some(a);
+        }
+        let a32 = a as f32;
+        ((lo as f32) <= a32 && a32 <= (hi as f32)).then(|| a.clamp(lo, hi))
+    }
+
+    /// Component `j` of the point that the normalised value `u` ∈ [−1, 1] names: −1 is `low`, +1
+    /// `high` (exactly), linear in between; `u` outside [−1, 1] gives the nearer bound.
+    pub fn from_unit(&self, j: usize, u: f64) -> f64 {
+        let (lo, hi) = (self.low[j], self.high[j]);
+        if u >= 1.0 {
+            hi
+        } else if u <= -1.0 {
+            lo
+        } else {
+            (lo + (u + 1.0) * 0.5 * (hi - lo)).clamp(lo, hi)
+        }
+    }
 }
 
 /// Sizes, bounds and names of an environment's observation and action.
@@ -155,5 +182,46 @@ pub trait Environment: Send {
     /// (docs/environments.md, Domain randomisation). Default: `None`.
     fn drawn(&self) -> Option<Scales> {
         None
+    }
+    /// The episode in progress (body states, course, counters, the optional dynamics' state) as
+    /// JSON, for an exact copy of the env (the Python bindings pickle envs with it). The course RNG
+    /// is the caller's and not part of it.
+    fn save_state(&self) -> serde_json::Value;
+    /// Continue the episode of [`Environment::save_state`] of an env built from the same config;
+    /// errors (the env unchanged) on a state that does not parse or fit.
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<()>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::BoxSpace;
+
+    #[test]
+    fn admit_takes_float32_roundings_of_the_bounds_and_nothing_beyond() {
+        let b = BoxSpace {
+            low: vec![0.1],
+            high: vec![65535.0 / 22000.0],
+        };
+        let hi32 = b.high[0] as f32 as f64;
+        assert!(hi32 > b.high[0]);
+        assert_eq!(b.admit(0, hi32), Some(b.high[0]));
+        assert_eq!(b.admit(0, 0.1f32 as f64), Some(0.1f32 as f64));
+        assert_eq!(b.admit(0, 1.0), Some(1.0));
+        let next32 = f32::from_bits((b.high[0] as f32).to_bits() + 1) as f64;
+        assert_eq!(b.admit(0, next32), None);
+        assert_eq!(b.admit(0, 0.0), None);
+        assert_eq!(b.admit(0, f64::NAN), None);
+    }
+
+    #[test]
+    fn from_unit_maps_the_ends_exactly() {
+        let b = BoxSpace {
+            low: vec![0.1],
+            high: vec![1.2],
+        };
+        assert_eq!(b.from_unit(0, -1.0), 0.1);
+        assert_eq!(b.from_unit(0, 1.0), 1.2);
+        assert_eq!(b.from_unit(0, 0.0), 0.65);
+        assert_eq!(b.from_unit(0, 3.0), 1.2);
     }
 }

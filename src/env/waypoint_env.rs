@@ -613,6 +613,17 @@ impl<V: Vehicle> Environment for WaypointEnv<V> {
         self.reset_on(waypoints)
     }
 
+    fn save_state(&self) -> serde_json::Value {
+        // Cannot fail: every field is a number, string, bool or sequence (non-finite f64 are strings).
+        serde_json::to_value(self.save_episode()).unwrap_or_default()
+    }
+
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<()> {
+        let s = snapshot::EpisodeState::deserialize(state)
+            .map_err(|e| Error::Other(format!("the saved environment state does not parse: {e}")))?;
+        self.load_episode(&s, "state")
+    }
+
     fn step(&mut self, action: &[f64]) -> Result<Step<'_>> {
         if self.status != Status::Running {
             return Err(self.status_error());

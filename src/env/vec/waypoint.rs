@@ -207,6 +207,10 @@ struct SavedVecEnv {
 struct SavedSlot {
     rng: ChaCha8Rng,
     episode: EpisodeState,
+    /// Next-step mode: the episode has ended and the next step resets (absent: false; the trainer
+    /// steps in same-step mode, where it never is).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pending_reset: bool,
 }
 
 /// The envs of a worker thread with their own input/output buffers.
@@ -460,6 +464,14 @@ impl<V: Vehicle> VecEnv<V> {
         }
     }
 
+    /// `f` of env `i` as it is between steps (for rendering one env of the vector env); `None` for
+    /// `i >= num_envs`.
+    pub fn inspect<R>(&self, i: usize, f: impl FnOnce(&dyn Environment) -> R) -> Option<R> {
+        let chunks = lock_chunks(&self.workers);
+        let found = slots(&self.local, &chunks).nth(i).map(|s| f(&s.env));
+        found
+    }
+
     /// Write the `info` of every env after the last step or reset into `infos` (an env reset in
     /// that step: its new episode's), and for each env flagged in `ended` the observation and
     /// `info` after the last step of its last ended episode into its row of `final_obs` and
@@ -669,6 +681,7 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
             .map(|s| SavedSlot {
                 rng: s.rng.clone(),
                 episode: s.env.save_episode(),
+                pending_reset: s.pending_reset,
             })
             .collect();
         let saved = SavedVecEnv {
@@ -717,7 +730,9 @@ impl<V: Vehicle> VecEnvironment for VecEnv<V> {
         {
             let mut env = slot.env.clone();
             env.load_episode(&s.episode, &format!("env_state.envs[{i}].episode"))?;
-            restored.push((slot, Slot::new(env, s.rng)));
+            let mut new = Slot::new(env, s.rng);
+            new.pending_reset = s.pending_reset;
+            restored.push((slot, new));
         }
         for (slot, new) in restored {
             *slot = new;
