@@ -5,7 +5,8 @@
 Single env: a Python loop calling ``step`` (and ``reset`` at episode ends) on the bare
 ``FlyonicEnv``, on ``gymnasium.make``'s wrapped env, and on the native call alone. Vector env:
 transitions/s (N × steps/s) of ``flyonic.VectorEnv`` on one thread at N = 8, 64, 1024, with and
-without per-step info arrays, against the batched numpy env. Near-hover actions, so episodes run
+without per-step info arrays, and the SB3 adapter ``flyonic.sb3.FlyonicVecEnv`` (no SB3 needed),
+against the batched numpy env. Near-hover actions, so episodes run
 long and end now and then (auto-reset included).
 """
 
@@ -17,6 +18,7 @@ import gymnasium as gym
 import numpy as np
 
 import flyonic
+from flyonic.sb3 import FlyonicVecEnv
 from numpy_crazyflie import NumpyCrazyflie, NumpyCrazyflieBatch
 
 
@@ -75,6 +77,10 @@ def main():
             venv.reset(seed=0)
             r = rate(lambda: venv.step(acts), s) * n
             print(f"VectorEnv N={n:5d} ({label:22s})                {r / 1e6:8.3f} M transitions/s")
+        sb3 = FlyonicVecEnv("quadrotor3d", num_envs=n)
+        sb3.reset()
+        r = rate(lambda: sb3.step(acts), s) * n
+        print(f"flyonic.sb3.FlyonicVecEnv N={n:5d} (SB3 step, infos list)    {r / 1e6:8.3f} M transitions/s")
         batch = NumpyCrazyflieBatch(n, 0)
         r = rate(lambda: batch.step(acts), s) * n
         print(f"numpy batch N={n:5d} (baseline)                          {r / 1e6:8.3f} M transitions/s")

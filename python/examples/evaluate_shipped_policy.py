@@ -33,12 +33,14 @@ for deterministic in (False, True):
           f"mean return {m['mean_return']:.2f}")
 
 # The same protocol measures any function of a batch of observations, here the policy's mean
-# action with a little extra noise:
+# action with a little extra noise, clipped to the action space (evaluate checks actions as the
+# env does; strict_actions=False would pass them on to the env's own clamp instead):
 rng = np.random.default_rng(0)
+space = flyonic.FlyonicEnv("quadrotor3d").action_space
 
 
 def noisy(obs):
-    return np.clip(policy.act(obs, deterministic=True) + rng.normal(0, 0.05, (len(obs), 4)), 0, None)
+    return np.clip(policy.act(obs, deterministic=True) + rng.normal(0, 0.05, (len(obs), 4)), space.low, space.high)
 
 
 m = flyonic.evaluate(noisy, env=policy.config["env"], episodes=args.episodes or 200)

@@ -29,7 +29,7 @@ except ImportError:  # SB3 (and PyTorch) not installed: the same method set, wit
     HAVE_SB3 = False
 
     class _Base:  # type: ignore[no-redef]
-        """The part of SB3's ``VecEnv`` that ``FlyonicVecEnv`` does not override (SB3 2.x)."""
+        """The part of SB3's ``VecEnv`` that ``FlyonicVecEnv`` does not override (SB3 2.x, as of 2.9)."""
 
         def __init__(self, num_envs: int, observation_space, action_space):
             self.num_envs = num_envs
@@ -44,12 +44,17 @@ except ImportError:  # SB3 (and PyTorch) not installed: the same method set, wit
             self.step_async(actions)
             return self.step_wait()
 
+        def has_attr(self, attr_name: str) -> bool:
+            """Whether ``get_attr(attr_name)`` answers."""
+            try:
+                self.get_attr(attr_name)
+                return True
+            except AttributeError:
+                return False
+
         @property
         def unwrapped(self):
             return self
-
-        def getattr_recursive(self, name: str) -> Any:
-            return getattr(self, name)
 
         def getattr_depth_check(self, name: str, already_found: bool) -> Optional[str]:
             if hasattr(self, name) and already_found:

@@ -246,7 +246,11 @@ impl ActionCheck {
                     (true, false) => Some(*a),
                 };
                 if let Some(v) = admitted {
-                    *a = if self.normalized { self.space.from_unit(j, v) } else { v };
+                    *a = if self.normalized {
+                        self.space.from_unit(j, v)
+                    } else {
+                        v
+                    };
                     continue;
                 }
                 let field = if batched {
@@ -383,6 +387,14 @@ pub(crate) fn spec_dict<'py>(
     Ok(d)
 }
 
+/// A state for `set_state` that does not parse or fit: a `ValueError` naming `state`.
+pub(crate) fn state_error(e: Error) -> PyErr {
+    match e {
+        Error::Other(m) => to_py(Error::invalid("state", "the given state", m)),
+        e => to_py(e),
+    }
+}
+
 /// The checks of one env's actions.
 pub(crate) fn action_check(env: &dyn Environment, strict: bool, normalized: bool) -> ActionCheck {
     let s = env.spec();
@@ -449,9 +461,10 @@ impl NativeEnv {
     fn set_state(&mut self, state: &str) -> PyResult<()> {
         let bad = |e: String| to_py(Error::invalid("state", "the given text", e));
         let mut v: serde_json::Value = serde_json::from_str(state).map_err(|e| bad(e.to_string()))?;
-        let rng: ChaCha8Rng = serde_json::from_value(v["rng"].take()).map_err(|e| bad(format!("rng: {e}")))?;
+        let rng: ChaCha8Rng =
+            serde_json::from_value(v["rng"].take()).map_err(|e| bad(format!("rng: {e}")))?;
         let env = self.env.get_mut().unwrap_or_else(|e| e.into_inner());
-        env.load_state(&v["episode"]).map_err(to_py)?;
+        env.load_state(&v["episode"]).map_err(state_error)?;
         self.rng = rng;
         Ok(())
     }

@@ -123,7 +123,11 @@ fn evaluate<'py>(
     };
     // A policy's default: its run's evaluation env (`[eval] env` over `[env]`), as `flyonic eval`.
     let own = policy.as_ref().map(|p| p.loaded.config.eval_env_table());
-    let default_kind = cfg.env.get("env").and_then(|v| v.as_str()).unwrap_or("quadrotor3d");
+    let default_kind = cfg
+        .env
+        .get("env")
+        .and_then(|v| v.as_str())
+        .unwrap_or("quadrotor3d");
     let table = env_table(env, own.as_ref(), default_kind)?;
     let k = match episodes.map(|e| e.extract::<usize>()) {
         Some(Ok(k)) => k,

@@ -4,7 +4,7 @@
 
 use crate::env::{
     action_check, check_shape, copy_into, course_arrays, env_config, f64_array, reason_name, spec_dict,
-    ActionCheck,
+    state_error, ActionCheck,
 };
 use crate::errors::to_py;
 use flyonic::env::{
@@ -203,7 +203,7 @@ impl NativeVecEnv {
         let v: serde_json::Value = serde_json::from_str(state)
             .map_err(|e| to_py(Error::invalid("state", "the given text", e.to_string())))?;
         let env = self.env.get_mut().unwrap_or_else(|e| e.into_inner());
-        on_vec!(env, e => e.load_state(&v)).map_err(to_py)?;
+        on_vec!(env, e => e.load_state(&v)).map_err(state_error)?;
         self.dones.fill(false);
         self.started = true;
         Ok(())

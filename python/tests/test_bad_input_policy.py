@@ -72,7 +72,7 @@ def test_bad_callables_and_arguments():
         flyonic.evaluate(lambda o: np.zeros((len(o), 1)))
     with pytest.raises(ValueError, match=r"shape \(8, 2\).*must return \(8, 1\)"):
         flyonic.evaluate(lambda o: np.zeros((len(o), 2)), env="point_mass", episodes=4)
-    with pytest.raises(ValueError, match=r"callable's actions\[0, 0\] = NaN: must be finite"):
+    with pytest.raises(ValueError, match=r"actions\[0\]\[0\] \(u_1\) = NaN: must be a finite number"):
         flyonic.evaluate(lambda o: np.full((len(o), 1), np.nan), env="point_mass", episodes=4)
     with pytest.raises(ValueError, match="not numbers"):
         flyonic.evaluate(lambda o: [["x"]] * len(o), env="point_mass", episodes=4)

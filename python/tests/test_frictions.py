@@ -48,8 +48,9 @@ def test_float32_bounds_are_accepted_and_are_the_bounds(kind):
         twin.reset(seed=1)
         a32 = bound.astype(np.float32)  # e.g. 2.9788637161254883 for 65535/22000
         o, r, *_ = made.step(a32)
-        o2, r2, *_ = twin.step(bound)
-        assert np.array_equal(o, o2) and r == r2  # the env received the bound itself
+        # Outside the bound it is the bound itself; inside (float32(0.1) > 0.1) the value as it is.
+        o2, r2, *_ = twin.step(np.clip(a32.astype(np.float64), space.low, space.high))
+        assert np.array_equal(o, o2) and r == r2
     made.reset(seed=1)
     above = np.nextafter(space.high.astype(np.float32), np.float32(np.inf))  # one float32 ulp beyond
     with pytest.raises(ValueError, match=r"action\[0\] .* must lie in the action space"):
@@ -113,7 +114,9 @@ def test_single_envs_pickle_and_copy_mid_episode(kind):
         for x, y in zip(got, expected):
             assert np.array_equal(x[0], y[0]) and x[1:] == y[1:]
         assert np.array_equal(c.render(), env.render())
-        assert np.array_equal(c.reset()[0], env.reset()[0])  # the course RNG continues alike
+    first = env.reset()[0]
+    for c in clones:
+        assert np.array_equal(c.reset()[0], first)  # the course RNG continues alike
     fresh = pickle.loads(pickle.dumps(flyonic.FlyonicEnv(kind)))  # never reset: still refuses to step
     with pytest.raises(RuntimeError, match="reset"):
         fresh.step(steps[0])
@@ -250,7 +253,7 @@ def test_normalised_float32_spaces_map_onto_the_action_space(kind):
         assert o.dtype == np.float32
         faithful.reset(seed=3)
         o, r, *_ = env.step(u.astype(np.float32))
-        mapped = np.clip(lo + (u.astype(np.float32) + 1) / 2 * (hi - lo), lo, hi)
+        mapped = np.clip(lo + (u.astype(np.float32).astype(np.float64) + 1) * 0.5 * (hi - lo), lo, hi)  # from_unit
         o2, r2, *_ = faithful.step(mapped)
         assert np.array_equal(o, o2.astype(np.float32)) and r == r2
     env.reset(seed=3)

@@ -18,11 +18,12 @@ from flyonic.sb3 import HAVE_SB3, FlyonicVecEnv
 # test_method_set_is_sb3s checks this list against SB3 where it is installed.
 METHODS = (
     "reset", "step_async", "step_wait", "step", "close", "get_attr", "set_attr", "env_method",
-    "env_is_wrapped", "seed", "set_options", "render", "get_images", "getattr_recursive", "getattr_depth_check",
+    "env_is_wrapped", "seed", "set_options", "render", "get_images", "getattr_depth_check", "has_attr",
 )
 ATTRIBUTES = ("num_envs", "observation_space", "action_space", "reset_infos", "render_mode", "metadata", "unwrapped")
-# Episodes end within a few hundred steps: some by the time limit (truncation), some by a crash.
-SHORT = {"time_limit_per_waypoint": 0.4}
+# With actions_for, episodes end within a few hundred steps: some by the time limit (truncation),
+# some off the path (termination).
+SHORT = {"quadrotor3d": {"time_limit_per_waypoint": 0.4}, "vtol2d": {"time_limit_per_waypoint": 0.44}}
 
 
 def actions_for(kind, n, t):
@@ -44,6 +45,7 @@ def test_method_set_and_attributes():
     assert venv.get_attr("render_mode") == [None] * 3
     assert venv.get_attr("action_space", indices=[1]) == [venv.action_space]
     assert venv.env_is_wrapped(object) == [False] * 3
+    assert venv.has_attr("kind") and not venv.has_attr("mass")
     with pytest.raises(AttributeError, match="attr_name = 'mass'"):
         venv.get_attr("mass")
     with pytest.raises(AttributeError, match="share one config"):
@@ -62,11 +64,11 @@ def test_method_set_and_attributes():
 @pytest.mark.parametrize("kind", ["quadrotor3d", "vtol2d"])
 def test_steps_equal_single_envs_with_terminal_observations(kind):
     n, seed = 4, 11
-    venv = FlyonicVecEnv(kind, num_envs=n, config=SHORT)
+    venv = FlyonicVecEnv(kind, num_envs=n, config=SHORT[kind])
     assert venv.seed(seed) == [seed] * n
     obs = venv.reset()
     assert obs.shape == (n, venv.observation_space.shape[0]) and obs.dtype == np.float64
-    envs = [flyonic.FlyonicEnv(kind, config=SHORT) for _ in range(n)]
+    envs = [flyonic.FlyonicEnv(kind, config=SHORT[kind]) for _ in range(n)]
     first = np.stack([e.reset(seed=seed, options={"stream": i})[0] for i, e in enumerate(envs)])
     assert np.array_equal(obs, first)
     ends = {"terminated": 0, "truncated": 0}
@@ -146,7 +148,7 @@ def test_method_set_is_sb3s():
 
     assert HAVE_SB3 and isinstance(FlyonicVecEnv("vtol2d", 2), VecEnv)
     public = {m for m in dir(VecEnv) if not m.startswith("_")}
-    assert public <= set(METHODS) | set(ATTRIBUTES), public - set(METHODS) - set(ATTRIBUTES)
+    assert public == set(METHODS) | {"unwrapped"}, public ^ (set(METHODS) | {"unwrapped"})
 
 
 @pytest.mark.sb3
@@ -154,8 +156,10 @@ def test_steps_equal_dummy_vec_env_over_single_envs():
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     n, seed, kind = 3, 8, "quadrotor3d"
-    ours = FlyonicVecEnv(kind, n, config=SHORT, learner=True)
-    dummy = DummyVecEnv([lambda: flyonic.make(kind, config=SHORT, normalize_actions=True, dtype=np.float32)] * n)
+    ours = FlyonicVecEnv(kind, n, config=SHORT[kind], learner=True)
+    dummy = DummyVecEnv(
+        [lambda: flyonic.make(kind, config=SHORT[kind], normalize_actions=True, dtype=np.float32)] * n
+    )
     ours.seed(seed)
     dummy._seeds = [seed] * n  # DummyVecEnv.seed(s) seeds env i with s + i; ours: one seed, env i = stream i
     dummy.set_options([{"stream": i} for i in range(n)])
@@ -181,7 +185,7 @@ def test_sb3_wrappers_and_ppo_run_on_it():
     from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
 
     check_env(flyonic.FlyonicEnv("quadrotor3d", normalize_actions=True, dtype=np.float32))
-    venv = VecFrameStack(VecNormalize(VecMonitor(FlyonicVecEnv("quadrotor3d", 4, config=SHORT, learner=True))), 2)
+    venv = VecFrameStack(VecNormalize(VecMonitor(FlyonicVecEnv("quadrotor3d", 4, config=SHORT["quadrotor3d"], learner=True))), 2)
     assert venv.observation_space.shape == (42,)
     venv.seed(0)
     obs = venv.reset()

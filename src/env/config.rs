@@ -684,9 +684,15 @@ impl EnvConfig {
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
-    /// The config as TOML (every field written out).
+    /// The config as TOML (every field written out, except `coefficients` for vtol2d, which
+    /// refuses that Crazyflie key), which [`EnvConfig::from_toml_str`] reads back to this config.
     pub fn to_toml_string(&self) -> Result<String> {
-        toml::to_string(self).map_err(|e| Error::Other(format!("cannot write the env config as TOML: {e}")))
+        let err = |e: String| Error::Other(format!("cannot write the env config as TOML: {e}"));
+        let mut table = toml::Table::try_from(self).map_err(|e| err(e.to_string()))?;
+        if self.env == EnvKind::Vtol2d {
+            table.remove("coefficients");
+        }
+        toml::to_string(&table).map_err(|e| err(e.to_string()))
     }
 
     /// Check every value; errors name the field, the value and the allowed range.
@@ -917,12 +923,6 @@ mod tests {
         for kind in [EnvKind::Quadrotor3d, EnvKind::Vtol2d, EnvKind::Office] {
             let cfg = EnvConfig::default_for(kind);
             let text = cfg.to_toml_string().unwrap();
-            // vtol2d rejects an explicit `coefficients`; drop that line for the round trip.
-            let text: String = text
-                .lines()
-                .filter(|l| !(kind == EnvKind::Vtol2d && l.starts_with("coefficients")))
-                .map(|l| format!("{l}\n"))
-                .collect();
             assert_eq!(EnvConfig::from_toml_str(&text, "t").unwrap(), cfg, "{kind:?}");
         }
     }
