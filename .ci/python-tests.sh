@@ -2,7 +2,10 @@
 # The Python package in a fresh virtual environment: install it with the README's one command
 # (`pip install ./python`, which builds the extension with maturin), add the test tools, and run
 # `pytest python/tests`. The Ray sweep test needs `ray[tune]`; where it cannot be installed the
-# test is skipped with that reason (shown by `-rs`), every other test still runs.
+# test is skipped with that reason (shown by `-rs`), every other test still runs. Stable-Baselines3
+# is not installed here (it pulls PyTorch, several GB): the tests marked `sb3` are skipped, and
+# python/tests/test_sb3.py checks the SB3 adapter against SB3's VecEnv contract without it (run the
+# marked ones where SB3 is installed: pip install "./python[sb3]" && pytest python/tests -m sb3).
 #
 # Usage: .ci/python-tests.sh [PYTEST ARGS...]     (PYTHON picks the interpreter, default python3)
 set -euo pipefail

@@ -53,3 +53,9 @@ def test_readme_example():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=EXAMPLES.parents[1])
     assert p.returncode == 0, p.stdout + p.stderr
     assert "'success_rate'" in p.stdout
+
+
+@pytest.mark.sb3
+def test_sb3_ppo():
+    out = run("sb3_ppo.py", "--steps", "4096", "--eval-every", "2048", "--eval-episodes", "8")
+    assert "2048 transitions  success" in out and "final: 4096 transitions" in out
