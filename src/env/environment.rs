@@ -221,7 +221,7 @@ mod tests {
         };
         assert_eq!(b.from_unit(0, -1.0), 0.1);
         assert_eq!(b.from_unit(0, 1.0), 1.2);
-        assert_eq!(b.from_unit(0, 0.0), 0.65);
+        assert!((b.from_unit(0, 0.0) - 0.65).abs() < 1e-15);
         assert_eq!(b.from_unit(0, 3.0), 1.2);
     }
 }
