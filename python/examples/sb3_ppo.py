@@ -4,7 +4,7 @@
     python python/examples/sb3_ppo.py --steps 8000000 --out runs/sb3_ppo
     python python/examples/sb3_ppo.py --steps 4096 --eval-episodes 8      # a smoke run, seconds
 
-The settings are the quick recipe's (configs/quickstart.toml, docs/training.md), which the native
+The settings are the quick recipe's (configs/recipes/quickstart.toml, docs/training.md), which the native
 trainer flies with (94.5 % of the 200 test courses after 8 M transitions):
 
 - the quick recipe's env (``recipe="quickstart"``: the faithful slow phase with the 1 m off-path

@@ -33,7 +33,7 @@ RECIPES = {"quickstart": _native.QUICKSTART_CONFIG}
 def recipe_config(recipe: Optional[str], config: Any) -> Any:
     """``config`` for an env made with ``recipe`` (``None``: ``config`` as given).
 
-    ``recipe="quickstart"``: the env that the built-in quick recipe (``configs/quickstart.toml``,
+    ``recipe="quickstart"``: the env that the built-in quick recipe (``configs/recipes/quickstart.toml``,
     ``flyonic train`` without a CONFIG) trains and evaluates on, as passing that whole run config as
     ``config`` gives. To change it, pass the run config with the changes as ``config`` instead.
     """
