@@ -46,7 +46,7 @@ def trial(params):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--config", default=str(ROOT / "configs" / "point_mass.toml"), help="base training config")
+    ap.add_argument("--config", default=str(ROOT / "configs" / "recipes" / "point_mass.toml"), help="base training config")
     ap.add_argument("--trials", type=int, default=2, help="seeds per learning rate (default 2)")
     ap.add_argument("--lr", type=float, nargs="+", default=None, help="learning rates (default: the config's)")
     ap.add_argument("--steps", type=int, default=None, help="override train.total_steps (vector steps)")

@@ -113,12 +113,13 @@ fn evaluate<'py>(
              float64 array to (n, action_dim) actions",
         ));
     }
-    let builtin;
+    // A controller or callable gets the faithful protocol's layout, as `flyonic eval --controller`.
+    let faithful;
     let cfg: &TrainConfig = match &policy {
         Some(p) => &p.loaded.config,
         None => {
-            builtin = TrainConfig::builtin();
-            &builtin
+            faithful = TrainConfig::default();
+            &faithful
         }
     };
     // A policy's default: its run's evaluation env (`[eval] env` over `[env]`), as `flyonic eval`.

@@ -126,7 +126,7 @@ def test_time_limit_is_truncation():
 def test_configs_from_dict_toml_and_files():
     assert flyonic.FlyonicEnv("quadrotor3d", config={"phase": "fast"}).metadata["phase"] == "fast"
     assert flyonic.FlyonicEnv("quadrotor3d", config='phase = "fast"\nr_tol = 0.25\n').metadata["phase"] == "fast"
-    run_config = ROOT / "configs" / "vtol2d_fast.toml"  # a whole run config: its [env] table is used
+    run_config = ROOT / "configs" / "paper" / "vtol2d_fast.toml"  # a whole run config: its [env] table is used
     assert flyonic.FlyonicEnv("vtol2d", config=run_config).metadata["phase"] == "fast"
     assert 'r_tol = 0.25' in flyonic.FlyonicEnv("quadrotor3d", config={"r_tol": 0.25}).metadata["config_toml"]
     nested = {"waypoints": {"generator": "spatial"}, "initial": {"velocity_b": np.array([0.0, 0.0, 0.5])}}

@@ -10,7 +10,7 @@ import flyonic
 from flyonic import errors
 
 ROOT = Path(__file__).resolve().parents[2]
-TOY = ROOT / "configs" / "point_mass.toml"
+TOY = ROOT / "configs" / "recipes" / "point_mass.toml"
 
 
 def test_every_class_is_a_flyonic_error_and_its_builtin():

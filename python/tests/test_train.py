@@ -13,7 +13,7 @@ import pytest
 import flyonic
 
 ROOT = Path(__file__).resolve().parents[2]
-TOY = ROOT / "configs" / "point_mass.toml"  # 6400 vector steps of 8 envs, an update every 64 steps
+TOY = ROOT / "configs" / "recipes" / "point_mass.toml"  # 6400 vector steps of 8 envs, an update every 64 steps
 
 
 def read_csv(path):
