@@ -187,7 +187,7 @@ fn summary_line(label: &str, results: &[SeedResult], target: f64, cap: f64) -> S
         .filter(|r| r.hit.is_some())
         .map(|r| r.cpu_s)
         .collect();
-    // A seed that did not fly counts at the cap for the median (its time to fly is above it).
+    // A seed that did not fly counts as above the cap for the median (its time to fly is unknown but larger).
     let all: Vec<f64> = results
         .iter()
         .map(|r| if r.hit.is_some() { r.cpu_s } else { f64::INFINITY })
