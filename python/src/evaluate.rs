@@ -3,11 +3,11 @@
 //! `flyonic eval` does; a callable goes through `run_actor_episodes`, called once per vector step
 //! with the observations of all envs.
 
+use crate::config::{toml_source, TomlSource};
 use crate::controller::NativePid;
 use crate::env::ActionCheck;
 use crate::errors::{no_panic, to_py};
 use crate::policy::NativePolicy;
-use crate::train::{toml_source, TomlSource};
 use flyonic::config::TrainConfig;
 use flyonic::control::fly_episodes;
 use flyonic::env::EnvChoice;

@@ -5,6 +5,7 @@
 
 use pyo3::prelude::*;
 
+mod config;
 mod controller;
 mod env;
 mod errors;

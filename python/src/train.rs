@@ -8,69 +8,26 @@
 //! writes a checkpoint of exactly that state (resumable with `resume=True`) and returns, and then
 //! the exception is raised.
 
-use crate::env::dict_table;
+use crate::config::{toml_source, TomlSource};
 use crate::errors::to_py;
 use crate::evaluate::metrics_dict;
 use flyonic::config::TrainConfig;
 use flyonic::plot::curves::PlotCurves;
-use flyonic::train::metrics::{EVAL_HEADER, PHASE_COLUMNS, TRAIN_HEADER};
 use flyonic::train::{train as run_training, TrainObserver, TrainOptions, TrainSummary};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::PyDict;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
 use std::sync::Arc;
 use std::time::Duration;
 
-/// A TOML document given from Python.
-pub enum TomlSource {
-    /// TOML text (from a string or a dict); `origin` names it in error messages.
-    Text {
-        /// The text.
-        text: String,
-        /// `<dict>` or `<TOML string>`.
-        origin: PathBuf,
-    },
-    /// A TOML file.
-    File(PathBuf),
-}
-
-/// Read `obj` as a dict (converted as env config dicts are, `crate::env::dict_table`: `None`
-/// entries dropped, so the dict of `flyonic.Policy.config` goes back in as it came out), TOML
-/// text (a string with `=` or a newline) or a path (any other string, or an `os.PathLike`);
-/// `what` names the argument in errors.
-pub fn toml_source(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<TomlSource> {
-    if let Ok(d) = obj.cast::<PyDict>() {
-        let table = dict_table(d, "", 0)?;
-        let text = toml::to_string(&table).map_err(|e| PyValueError::new_err(format!("{what}: {e}")))?;
-        return Ok(TomlSource::Text {
-            text,
-            origin: "<dict>".into(),
-        });
-    }
-    if let Ok(s) = obj.cast::<PyString>() {
-        let s = s.to_str()?;
-        if s.contains('=') || s.contains('\n') {
-            return Ok(TomlSource::Text {
-                text: s.to_string(),
-                origin: "<TOML string>".into(),
-            });
-        }
-    }
-    obj.extract::<PathBuf>().map(TomlSource::File).map_err(|_| {
-        PyTypeError::new_err(format!(
-            "{what}: pass a dict, TOML text or a path to a TOML file, not {}",
-            obj.get_type()
-        ))
-    })
-}
-
 /// What the trainer thread sends to the calling thread.
 enum Msg {
-    /// A row appended to `train.csv` or `eval.csv`; the trainer waits for the reply.
-    Row(&'static str, Vec<String>),
+    /// A row appended to `train.csv` or `eval.csv`, with the file's header; the trainer waits
+    /// for the reply.
+    Row(&'static str, Vec<&'static str>, Vec<String>),
     /// A message for the `flyonic` logger.
     Log(String),
     /// The run is over.
@@ -84,8 +41,12 @@ struct Forward {
 }
 
 impl TrainObserver for Forward {
-    fn on_csv_row(&mut self, file: &'static str, row: &[String]) {
-        if self.tx.send(Msg::Row(file, row.to_vec())).is_ok() {
+    fn on_csv_row(&mut self, file: &'static str, header: &[&'static str], row: &[String]) {
+        if self
+            .tx
+            .send(Msg::Row(file, header.to_vec(), row.to_vec()))
+            .is_ok()
+        {
             let _ = self.reply.recv();
         }
     }
@@ -97,18 +58,19 @@ impl TrainObserver for Forward {
 /// The integer columns of `train.csv` and `eval.csv`.
 const COUNTS: &[&str] = &["step", "transitions", "update", "episodes"];
 
-/// A CSV row of `file` as a dict: `kind` ("train" or "eval"), then the columns: the counts
-/// (`step`, `transitions`, `update`, `episodes`, and `phase` in a run with a curriculum) as `int`,
-/// `phase_name` as `str`, the rest as `float` (`NaN` included).
-fn row_dict<'py>(py: Python<'py>, file: &str, values: &[String]) -> PyResult<Bound<'py, PyDict>> {
-    let (kind, header) = if file == "eval.csv" {
-        ("eval", EVAL_HEADER)
-    } else {
-        ("train", TRAIN_HEADER)
-    };
+/// A CSV row of `file` under `header` as a dict: `kind` ("train" or "eval"), then the columns: the
+/// counts (`step`, `transitions`, `update`, `episodes`, and `phase` in a run with a curriculum) as
+/// `int`, `phase_name` as `str`, the rest as `float` (`NaN` included).
+fn row_dict<'py>(
+    py: Python<'py>,
+    file: &str,
+    header: &[&str],
+    values: &[String],
+) -> PyResult<Bound<'py, PyDict>> {
+    let kind = if file == "eval.csv" { "eval" } else { "train" };
     let d = PyDict::new(py);
     d.set_item("kind", kind)?;
-    for (k, v) in header.iter().chain(PHASE_COLUMNS).zip(values) {
+    for (k, v) in header.iter().zip(values) {
         match (COUNTS.contains(k) || *k == "phase", v.parse::<u64>()) {
             (true, Ok(i)) => d.set_item(k, i)?,
             _ if *k == "phase_name" => d.set_item(k, v)?,
@@ -160,9 +122,9 @@ fn pump(
         rx = back;
         let mut result = Ok(());
         match got {
-            Ok(Msg::Row(file, values)) => {
+            Ok(Msg::Row(file, header, values)) => {
                 if let (Some(cb), None) = (callback, &raised) {
-                    result = row_dict(py, file, &values).and_then(|d| cb.call1((d,)).map(drop));
+                    result = row_dict(py, file, &header, &values).and_then(|d| cb.call1((d,)).map(drop));
                 }
                 let _ = reply.send(());
             }

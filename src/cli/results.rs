@@ -37,7 +37,7 @@ pub struct ResultsArgs {
 Examples:
   flyonic reproduce quadrotor3d_slow                 # the recipe, from scratch, into runs/reproduce/quadrotor3d_slow
   flyonic reproduce vtol2d_curriculum --seed 2       # another seed
-  flyonic reproduce point_mass --steps 640 --out /tmp/pm
+  flyonic reproduce point_mass --steps 640 --out runs/point_mass_check
 
 Runs `flyonic train RECIPE --out DIR` with the entry's seed, then `flyonic eval` of the final
 checkpoint with the entry's evaluation flags, and prints the shipped row of results/index.toml

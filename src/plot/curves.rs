@@ -49,8 +49,8 @@ impl TrainObserver for PlotCurves<'_> {
         render_with_phases(out, phases)?;
         self.0.on_metrics_written(out, phases)
     }
-    fn on_csv_row(&mut self, file: &'static str, row: &[String]) {
-        self.0.on_csv_row(file, row)
+    fn on_csv_row(&mut self, file: &'static str, header: &[&'static str], row: &[String]) {
+        self.0.on_csv_row(file, header, row)
     }
     fn on_checkpoint(&mut self, step: u64, path: &Path) {
         self.0.on_checkpoint(step, path)

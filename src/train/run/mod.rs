@@ -107,10 +107,10 @@ pub trait TrainObserver {
     fn on_metrics_written(&mut self, _out: &Path, _phases: &[(f64, String)]) -> Result<()> {
         Ok(())
     }
-    /// A row was appended to `file` (`"train.csv"` with the columns [`TRAIN_HEADER`], or
-    /// `"eval.csv"` with [`EVAL_HEADER`], each followed by [`metrics::PHASE_COLUMNS`] in a run
-    /// with a curriculum), as written there.
-    fn on_csv_row(&mut self, _file: &'static str, _row: &[String]) {}
+    /// A row was appended to `file` (`"train.csv"` or `"eval.csv"`), as written there, under the
+    /// file's `header` ([`TRAIN_HEADER`] or [`EVAL_HEADER`], each followed by
+    /// [`metrics::PHASE_COLUMNS`] in a run with a curriculum).
+    fn on_csv_row(&mut self, _file: &'static str, _header: &[&'static str], _row: &[String]) {}
     /// A checkpoint was written.
     fn on_checkpoint(&mut self, _step: u64, _path: &Path) {}
     /// Something the user should know.
@@ -224,7 +224,7 @@ pub fn train(
             ));
             run.train_csv.row(&row)?;
             run.tensorboard.row("train", &run.train_header, &row)?;
-            run.observer.on_csv_row("train.csv", &row);
+            run.observer.on_csv_row("train.csv", &run.train_header, &row);
             run.observer.on_update(step, &st, &run.state.episodes);
             run.state.episodes = EpisodeAccumulator::default();
         }

@@ -211,7 +211,7 @@ impl Run<'_> {
         self.eval_csv.flush()?;
         self.train_csv.flush()?;
         self.tensorboard.row("eval", &self.eval_header, &row)?;
-        self.observer.on_csv_row("eval.csv", &row);
+        self.observer.on_csv_row("eval.csv", &self.eval_header, &row);
         self.state.last_eval_step = Some(step);
         self.state.last_eval = Some(m.to_array().map(Num));
         let (rule, due) = (self.rule(), self.eval_due(step));
