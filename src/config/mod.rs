@@ -457,8 +457,11 @@ impl TrainConfig {
             message: e.to_string(),
         };
         let mut cfg: TrainConfig = toml::from_str(text).map_err(parse)?;
-        let written: toml::Table = toml::from_str(text).map_err(parse)?;
-        cfg.apply_kind_defaults(&written);
+        if cfg.has_kind_defaults() {
+            // Which keys the file sets: the text is read a second time only for such a kind.
+            let written: toml::Table = toml::from_str(text).map_err(parse)?;
+            cfg.apply_kind_defaults(&written);
+        }
         cfg.validate().map_err(|e| match e {
             Error::Invalid {
                 field,
@@ -474,15 +477,18 @@ impl TrainConfig {
         Ok(cfg)
     }
 
+    /// Whether the env kind named in `[env]` has training defaults of its own
+    /// ([`Self::apply_kind_defaults`]): vtol2d.
+    fn has_kind_defaults(&self) -> bool {
+        self.env.get("env").and_then(|v| v.as_str()) == Some("vtol2d")
+    }
+
     /// Give every key that `written` (the file as written) leaves out the default of the env kind
     /// it names in `[env]`, where the original's training setup differs by kind: the 2D notebook
     /// (`vtol2d`) trains 128-unit networks with `ppo.lr = 1e-3` for 1.5 M vector steps, saving and
     /// evaluating every 10 000 (docs/training.md, The faithful setup). The 3D kinds keep the
     /// struct defaults.
     fn apply_kind_defaults(&mut self, written: &toml::Table) {
-        if self.env.get("env").and_then(|v| v.as_str()) != Some("vtol2d") {
-            return;
-        }
         let set = |table: &str, key: &str| {
             written
                 .get(table)
