@@ -78,6 +78,11 @@ pub struct PhaseConfig {
     /// With `restart`: the seed of the new streams (default: the run's `seed` + the phase's index).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
+    /// At the phase's start, set logσ of every action to this, in [−20, 2] (a cut of the action
+    /// noise, as `train.init_log_std` does for a warm start; needs `policy.log_std =
+    /// "state_independent"`). ADAM's moments of logσ carry on. Not on the first phase.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_log_std: Option<f64>,
 }
 
 /// The PPO settings a phase may change: all are scalars of the update, so the buffers, the
@@ -215,6 +220,23 @@ impl TrainConfig {
             }
         }
         c
+    }
+
+    /// The vector steps `[t₀, t₁)` of the phase that holds step `t` when every phase but the last
+    /// advances by `steps` (the last ends at `train.total_steps`); `[0, train.total_steps)`
+    /// without a curriculum or with a phase that advances on its success rate.
+    pub fn phase_window(&self, t: u64) -> (u64, u64) {
+        let total = self.train.total_steps;
+        let mut t0 = 0u64;
+        for p in self.phases() {
+            match p.advance() {
+                Advance::Steps(n) if t >= t0.saturating_add(n) => t0 = t0.saturating_add(n),
+                Advance::Steps(n) => return (t0, t0.saturating_add(n)),
+                Advance::Never => return (t0, total.max(t0)),
+                Advance::Success { .. } => return (0, total),
+            }
+        }
+        (t0, total.max(t0))
     }
 
     /// The env of the last phase of the run: the observation layout its policy
@@ -355,6 +377,27 @@ impl TrainConfig {
                     "given",
                     "the first phase starts the run: set the run's seed at the top of the file",
                 ));
+            }
+            if self.ppo.lr_schedule == crate::config::LrSchedule::LinearPerPhase && k < last && p.steps.is_none() {
+                return Err(Error::invalid(
+                    f("success"),
+                    "given",
+                    "ppo.lr_schedule = \"linear_per_phase\" anneals each phase over its steps: every phase \
+                     but the last needs steps = N",
+                ));
+            }
+            if let Some(v) = p.init_log_std {
+                if !(v.is_finite() && (-20.0..=2.0).contains(&v)) {
+                    return Err(Error::invalid(f("init_log_std"), v, "must be in [-20, 2]"));
+                }
+                if k == 0 || self.policy.log_std != crate::policy::LogStdMode::StateIndependent {
+                    return Err(Error::invalid(
+                        f("init_log_std"),
+                        v,
+                        "needs a phase after the first and policy.log_std = \"state_independent\" \
+                         (the first phase starts from policy.log_std_init)",
+                    ));
+                }
             }
             if p.seed.is_some() && !p.restart {
                 return Err(Error::invalid(

@@ -162,6 +162,11 @@ pub enum LrSchedule {
     /// `anneal_lr`). Since the schedule depends on `train.total_steps`, a resume may not change
     /// it (the learning rate would jump); train longer with a new run and `train.init_from`.
     Linear,
+    /// `η·(1 − (t − t₀)/(t₁ − t₀))` with `[t₀, t₁)` the vector steps of the current curriculum
+    /// phase ([`TrainConfig::phase_window`]; the last phase ends at `train.total_steps`): each
+    /// phase anneals its own `lr` to zero, as a chain of warm-started runs with `linear` did, run
+    /// by run. Every phase but the last must advance by `steps`. Without a curriculum: `linear`.
+    LinearPerPhase,
 }
 
 /// Which entropy enters the loss.
@@ -728,7 +733,7 @@ impl TrainConfig {
 
     /// Dotted paths of the fields where `self` and `other` differ, ignoring those a resumed run may
     /// change (`train.total_steps`, `train.checkpoint_every`, `train.keep_checkpoints`,
-    /// `train.max_memory_gib`, `eval.every`, `threads`). With `ppo.lr_schedule = "linear"` the
+    /// `train.max_memory_gib`, `eval.every`, `threads`). With a linear `ppo.lr_schedule` the
     /// learning rate is a function of `train.total_steps`, so there it may not change either.
     pub fn resume_differences(&self, other: &TrainConfig) -> Vec<String> {
         let strip = |c: &TrainConfig| {
@@ -748,7 +753,7 @@ impl TrainConfig {
         for d in &mut out {
             if d == "train.total_steps" {
                 d.push_str(
-                    " (ppo.lr_schedule = \"linear\" anneals the learning rate over it, so a resume cannot \
+                    " (a linear ppo.lr_schedule anneals the learning rate over it, so a resume cannot \
                      change it; to train longer start a new run with train.init_from)",
                 );
             }

@@ -240,10 +240,7 @@ impl<T: Real> ActorCritic<T> {
             LogStdMode::StateIndependent => 1,
         };
         ac.actor.init_glorot_stacked_head(&mut ac.params, rng, heads);
-        if let Some(o) = ac.log_std_offset {
-            let v = T::of(spec.log_std_init);
-            ac.params[o..o + spec.action_dim].iter_mut().for_each(|p| *p = v);
-        }
+        ac.set_log_std(T::of(spec.log_std_init));
         ac.critic.init_glorot(&mut ac.params, rng);
         Ok(ac)
     }
@@ -275,6 +272,17 @@ impl<T: Real> ActorCritic<T> {
     /// Offset of the free `logσ` vector (state-independent mode).
     pub fn log_std_offset(&self) -> Option<usize> {
         self.log_std_offset
+    }
+
+    /// Set every entry of the free `logσ` vector to `v`; false (nothing changed) without one
+    /// (state-dependent mode).
+    pub fn set_log_std(&mut self, v: T) -> bool {
+        let Some(o) = self.log_std_offset else {
+            return false;
+        };
+        let na = self.action_dim();
+        self.params[o..o + na].fill(v);
+        true
     }
 
     /// Named tensors in storage order.

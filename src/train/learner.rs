@@ -175,6 +175,11 @@ impl Learner {
             LrSchedule::Linear => {
                 self.cfg.ppo.lr * (1.0 - self.step as f64 / self.cfg.train.total_steps as f64).max(0.0)
             }
+            LrSchedule::LinearPerPhase => {
+                let (t0, t1) = self.cfg.phase_window(self.step);
+                let done = self.step.saturating_sub(t0) as f64 / t1.saturating_sub(t0).max(1) as f64;
+                self.cfg.ppo.lr * (1.0 - done).max(0.0)
+            }
         }
     }
 

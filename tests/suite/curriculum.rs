@@ -310,6 +310,107 @@ fn a_curriculum_equals_its_configs_run_one_after_the_other_and_resumes_exactly_i
 /// 0.3; phase `blocked` (max_steps = 1: the first step moves at most dt = 0.1 towards a target ≥
 /// 2·tolerance = 0.2 away, so no episode can succeed) ends by its max_steps; the last phase's
 /// rule ends the run before train.total_steps.
+/// A phase's `init_log_std` is the noise cut of a warm start: the toy with a free logσ, phase b
+/// cut to logσ = −1.5, writes in phase b the rows of the standalone B started from A's checkpoint
+/// with `train.init_log_std = -1.5`; and the key is refused on the first phase and without a free
+/// logσ.
+#[test]
+fn a_phase_noise_cut_equals_a_warm_start_with_init_log_std() {
+    let toy = TOY.replace("obs_norm = true", "obs_norm = true\nlog_std = \"state_independent\"");
+    let a = dir("cut-A");
+    train(&parse(&toy), &opts(&a), &mut Silent).unwrap();
+    let b = dir("cut-B");
+    let mut sb = parse(&toy);
+    sb.seed = 9;
+    sb.train.total_steps = 200;
+    sb.train.init_from = Some(a.join("checkpoint.safetensors"));
+    sb.train.init_load = InitLoad::WeightsAndOptimizer;
+    sb.train.init_log_std = Some(-1.5);
+    train(&sb, &opts(&b), &mut Silent).unwrap();
+    let two = |extra: &str| {
+        format!(
+            "{toy}
+[[curriculum.phase]]
+name = \"a\"
+steps = 300
+[[curriculum.phase]]
+name = \"b\"
+restart = true
+seed = 9
+{extra}
+"
+        )
+    };
+    let c = dir("cut-C");
+    let mut cc = parse(&two("init_log_std = -1.5"));
+    cc.train.total_steps = 500;
+    let mut messages = StopAt(u64::MAX, Arc::new(AtomicBool::new(false)), Vec::new());
+    train(&cc, &opts(&c), &mut messages).unwrap();
+    let m = "logσ of every action set to -1.5 (curriculum.phase[1].init_log_std)";
+    assert!(messages.2.iter().any(|x| x == m), "{:?}", messages.2);
+    let expect: Vec<Vec<String>> = rows(&b, "eval.csv")
+        .iter()
+        .map(|r| shifted(r, 300, 2400, None, ("1", "b")))
+        .collect();
+    let step = |r: &Vec<String>| r[0].parse::<u64>().unwrap();
+    let got: Vec<Vec<String>> = rows(&c, "eval.csv").into_iter().filter(|r| step(r) > 300).collect();
+    assert_eq!((got.len(), &got), (2, &expect));
+    // Without the cut phase b flies otherwise: the key is what made the rows equal.
+    let d = dir("cut-D");
+    let mut plain = parse(&two(""));
+    plain.train.total_steps = 500;
+    train(&plain, &opts(&d), &mut Silent).unwrap();
+    let other: Vec<Vec<String>> = rows(&d, "eval.csv").into_iter().filter(|r| step(r) > 300).collect();
+    assert_ne!(other, expect);
+
+    let refused = |text: &str| TrainConfig::from_toml_str(text, Path::new("t.toml")).unwrap_err().to_string();
+    let first = toy.clone() + "[[curriculum.phase]]\nname = \"a\"\ninit_log_std = -3.0\n";
+    assert!(refused(&first).contains("curriculum.phase[0].init_log_std"), "{}", refused(&first));
+    let dependent = two("init_log_std = -3.0").replace("log_std = \"state_independent\"\n", "");
+    let e = refused(&dependent);
+    assert!(e.contains("curriculum.phase[1].init_log_std") && e.contains("state_independent"), "{e}");
+    let e = refused(&two("init_log_std = 3.0"));
+    assert!(e.contains("must be in [-20, 2]"), "{e}");
+}
+
+/// `ppo.lr_schedule = "linear_per_phase"`: each phase anneals its own rate (3e-3, 1e-3, 3e-3), η_k·(1 − (t − t₀)/(t₁ −
+/// t₀)) at the update after vector step t, over the phases' windows [0, 300), [300, 500), [500,
+/// 800); and a phase that advances on its success rate is refused before the last.
+#[test]
+fn a_per_phase_schedule_anneals_each_phase_over_its_own_steps() {
+    let mut cfg = curriculum(800);
+    cfg.ppo.lr_schedule = flyonic::config::LrSchedule::LinearPerPhase;
+    assert_eq!(
+        [0, 299, 300, 499, 500, 799, 900].map(|t| cfg.phase_window(t)),
+        [(0, 300), (0, 300), (300, 500), (300, 500), (500, 800), (500, 800), (500, 800)]
+    );
+    let d = dir("per-phase");
+    train(&cfg, &opts(&d), &mut Silent).unwrap();
+    let header: Vec<String> = read(&d, "train.csv").lines().next().unwrap().split(',').map(String::from).collect();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (lr, step) = (col("lr"), col("step"));
+    let mut seen = 0;
+    for r in rows(&d, "train.csv") {
+        let t: u64 = r[step].parse().unwrap();
+        let (eta, t0, t1) = match t {
+            0..=300 => (3e-3, 0.0, 300.0),
+            301..=500 => (1e-3, 300.0, 500.0),
+            _ => (3e-3, 500.0, 800.0),
+        };
+        // The update runs at the row's step, after t − 1 steps of the learner's count.
+        let expect = eta * (1.0 - ((t - 1) as f64 - t0) / (t1 - t0));
+        let got: f64 = r[lr].parse().unwrap();
+        assert!((got - expect).abs() < 1e-12 * eta, "step {t}: lr {got}, expected {expect}");
+        seen += 1;
+    }
+    assert!(seen >= 8, "{seen} updates");
+    let mut bad = cfg.clone();
+    bad.curriculum.as_mut().unwrap().phase[1].steps = None;
+    bad.curriculum.as_mut().unwrap().phase[1].success = Some(0.5);
+    let e = bad.validate().unwrap_err().to_string();
+    assert!(e.contains("curriculum.phase[1]") && e.contains("linear_per_phase"), "{e}");
+}
+
 #[test]
 fn phases_advance_on_success_in_a_row_or_after_max_steps_and_the_last_rule_ends_the_run() {
     let cfg = parse(&format!(

@@ -100,11 +100,7 @@ pub(super) fn init_from(
             observer.on_message(&note);
         }
     }
-    if let (Some(v), Some(off)) = (cfg.train.init_log_std, learner.net.log_std_offset()) {
-        let na = learner.net.action_dim();
-        learner.net.params[off..off + na]
-            .iter_mut()
-            .for_each(|p| *p = v as f32);
+    if let Some(v) = cfg.train.init_log_std.filter(|&v| learner.net.set_log_std(v as f32)) {
         observer.on_message(&format!("logσ of every action set to {v} (train.init_log_std)"));
     }
     match (ck.obs_norm()?, cfg.policy.obs_norm) {

@@ -289,6 +289,7 @@ impl Run<'_> {
         } else {
             carry_episodes(self.env.as_ref(), env.as_mut(), k)?;
         }
+        let noise_cut = phase.init_log_std.filter(|&v| self.learner.net.set_log_std(v as f32));
         self.eval_choice = next.eval_env.clone();
         self.learner.cfg = pc;
         self.choice = choice;
@@ -308,6 +309,11 @@ impl Run<'_> {
                 String::new()
             }
         ));
+        if let Some(v) = noise_cut {
+            self.observer.on_message(&format!(
+                "logσ of every action set to {v} (curriculum.phase[{k}].init_log_std)"
+            ));
+        }
         Ok(())
     }
 
