@@ -103,6 +103,11 @@ pub struct PhasePpo {
     /// `ppo.gae_lambda` during the phase (as `gamma`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gae_lambda: Option<f64>,
+    /// With `ppo.lr_schedule = "linear_per_phase"`: anneal the phase's `lr` over this many vector
+    /// steps from its start instead of over its own steps (≥ 1; a phase transcribed from a run
+    /// that was stopped before the end of its schedule).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lr_steps: Option<u64>,
 }
 
 /// When a phase ends.
@@ -222,19 +227,26 @@ impl TrainConfig {
         c
     }
 
-    /// The vector steps `[t₀, t₁)` of the phase that holds step `t` when every phase but the last
-    /// advances by `steps` (the last ends at `train.total_steps`); `[0, train.total_steps)`
-    /// without a curriculum or with a phase that advances on its success rate.
+    /// The steps `[t₀, t₁)` over which `ppo.lr_schedule = "linear_per_phase"` anneals at vector
+    /// step `t`, when every phase but the last advances by `steps`: `t₀` is the start of the phase
+    /// that holds `t`, `t₁` its end (the last phase's: `train.total_steps`) or `t₀ + ppo.lr_steps`
+    /// of the phase. `[0, train.total_steps)` without a curriculum or with a phase that advances
+    /// on its success rate.
     pub fn phase_window(&self, t: u64) -> (u64, u64) {
         let total = self.train.total_steps;
         let mut t0 = 0u64;
         for p in self.phases() {
-            match p.advance() {
-                Advance::Steps(n) if t >= t0.saturating_add(n) => t0 = t0.saturating_add(n),
-                Advance::Steps(n) => return (t0, t0.saturating_add(n)),
-                Advance::Never => return (t0, total.max(t0)),
+            let end = match p.advance() {
+                Advance::Steps(n) if t >= t0.saturating_add(n) => {
+                    t0 = t0.saturating_add(n);
+                    continue;
+                }
+                Advance::Steps(n) => t0.saturating_add(n),
+                Advance::Never => total.max(t0),
                 Advance::Success { .. } => return (0, total),
-            }
+            };
+            let lr_steps = p.ppo.and_then(|o| o.lr_steps);
+            return (t0, lr_steps.map_or(end, |n| t0.saturating_add(n)));
         }
         (t0, total.max(t0))
     }
@@ -357,6 +369,17 @@ impl TrainConfig {
                 if !(x.is_finite() && x > 0.0 && x <= 1.0) {
                     return Err(Error::invalid(f("success"), x, "must be in (0, 1]"));
                 }
+                if self.eval.validation_seed.is_none() {
+                    return Err(Error::invalid(
+                        f("success"),
+                        x,
+                        format!(
+                            "reads the periodic evaluation, which flies the reported test courses (eval.seed = {}): \
+                             set eval.validation_seed to a seed of its own, a validation set",
+                            self.eval.seed
+                        ),
+                    ));
+                }
                 if self.eval.every == 0 {
                     return Err(Error::invalid(
                         "eval.every",
@@ -413,6 +436,15 @@ impl TrainConfig {
                 if let Some(w) = o.entropy_weight {
                     crate::config::in_range(&f("ppo.entropy_weight"), w, 0.0, 1e6)?;
                 }
+                if let Some(n) = o.lr_steps {
+                    if n == 0 || self.ppo.lr_schedule != crate::config::LrSchedule::LinearPerPhase {
+                        return Err(Error::invalid(
+                            f("ppo.lr_steps"),
+                            n,
+                            "≥ 1, with ppo.lr_schedule = \"linear_per_phase\"",
+                        ));
+                    }
+                }
                 for (key, v) in [("ppo.gamma", o.gamma), ("ppo.gae_lambda", o.gae_lambda)] {
                     if let Some(v) = v {
                         crate::config::in_range(&f(key), v, 0.0, 1.0)?;
@@ -441,6 +473,7 @@ mod tests {
 env = "quadrotor3d"
 [eval]
 every = 100
+validation_seed = 7
 [[curriculum.phase]]
 name = "slow"
 steps = 1000
@@ -582,7 +615,7 @@ restart = true
                 format!("[env]\nenv = \"quadrotor3d\"\n{second}\n")
             } else {
                 format!(
-                    "[env]\nenv = \"quadrotor3d\"\n[[curriculum.phase]]\nname = \"a\"\n{first}\n\
+                    "[env]\nenv = \"quadrotor3d\"\n[eval]\nvalidation_seed = 7\n[[curriculum.phase]]\nname = \"a\"\n{first}\n\
                      [[curriculum.phase]]\nname = \"b\"\n{second}\n"
                 )
             };
@@ -598,9 +631,14 @@ restart = true
         );
         let bad = "[env]\nenv = \"quadrotor3d\"\n[[curriculum.phase]]\nname = \"a,b\"\n";
         assert!(parse(bad).unwrap_err().to_string().contains("phase[0].name"));
-        let no_eval = "[env]\nenv = \"quadrotor3d\"\n[eval]\nevery = 0\n[[curriculum.phase]]\nname = \"a\"\nsuccess = 0.5\n";
+        let no_eval = "[env]\nenv = \"quadrotor3d\"\n[eval]\nevery = 0\nvalidation_seed = 7\n[[curriculum.phase]]\nname = \"a\"\nsuccess = 0.5\n";
         let e = parse(no_eval).unwrap_err().to_string();
         assert!(e.contains("eval.every") && e.contains("phase[0]"), "{e}");
+        // A success rule may not read the reported test courses.
+        let e = parse(&no_eval.replace("every = 0\nvalidation_seed = 7\n", "")).unwrap_err().to_string();
+        assert!(e.contains("phase[0].success") && e.contains("eval.validation_seed"), "{e}");
+        let e = parse(&no_eval.replace("every = 0\nvalidation_seed = 7", "validation_seed = 1000003")).unwrap_err().to_string();
+        assert!(e.contains("eval.validation_seed") && e.contains("must differ"), "{e}");
         let e = parse("[env]\nenv = \"quadrotor3d\"\n[eval]\nenv = { r_tol = 0.0 }\n")
             .unwrap_err()
             .to_string();

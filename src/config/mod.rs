@@ -288,6 +288,13 @@ pub struct EvalConfig {
     pub seed: u64,
     /// Fly the mean action instead of sampling (the original samples).
     pub deterministic: bool,
+    /// The periodic evaluation (eval.csv, the progress bar, a phase's `success` rule) flies the
+    /// courses of this seed instead of `eval.seed`'s: a validation set, so that no decision of a
+    /// run reads the test courses that `flyonic eval` reports (those of `eval.seed`). Required by
+    /// a `success` rule; must differ from `eval.seed`. Default: none (the test courses, watched
+    /// but never acted on).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validation_seed: Option<u64>,
     /// Evaluate on another environment than the training one: keys merged over the training
     /// `[env]` table (of the current phase, in a curriculum), or a whole env table when it names
     /// `env` (e.g. `env = { env = "office" }`). Default: none (the training env).
@@ -379,6 +386,7 @@ impl Default for EvalConfig {
             episodes: 200,
             seed: 1_000_003,
             deterministic: false,
+            validation_seed: None,
             env: None,
         }
     }
@@ -670,6 +678,13 @@ impl TrainConfig {
         count("train.checkpoint_every", t.checkpoint_every, 1, u64::MAX / 2)?;
         in_range("train.max_memory_gib", t.max_memory_gib, 1e-3, 1e6)?;
         count("eval.episodes", self.eval.episodes as u64, 1, 10_000_000)?;
+        if self.eval.validation_seed == Some(self.eval.seed) {
+            return Err(Error::invalid(
+                "eval.validation_seed",
+                self.eval.seed,
+                "must differ from eval.seed (the validation courses are not the test courses)",
+            ));
+        }
         self.validate_curriculum()?;
         // The environment's sizes are not known yet: one observation and one action give a lower
         // bound (the estimate grows with both), enough to refuse huge networks and rollouts here.

@@ -404,17 +404,27 @@ fn a_per_phase_schedule_anneals_each_phase_over_its_own_steps() {
         seen += 1;
     }
     assert!(seen >= 8, "{seen} updates");
+    // A phase's lr_steps stretches its window.
+    let mut stretched = cfg.clone();
+    stretched.curriculum.as_mut().unwrap().phase[0].ppo = Some(flyonic::config::curriculum::PhasePpo {
+        lr_steps: Some(1000),
+        ..Default::default()
+    });
+    stretched.validate().unwrap();
+    assert_eq!([10, 300].map(|t| stretched.phase_window(t)), [(0, 1000), (300, 500)]);
     let mut bad = cfg.clone();
     bad.curriculum.as_mut().unwrap().phase[1].steps = None;
     bad.curriculum.as_mut().unwrap().phase[1].success = Some(0.5);
+    bad.eval.validation_seed = Some(8);
     let e = bad.validate().unwrap_err().to_string();
     assert!(e.contains("curriculum.phase[1]") && e.contains("linear_per_phase"), "{e}");
 }
 
 #[test]
 fn phases_advance_on_success_in_a_row_or_after_max_steps_and_the_last_rule_ends_the_run() {
+    let toy = TOY.replace("episodes = 16", "episodes = 16\nvalidation_seed = 8");
     let cfg = parse(&format!(
-        "{TOY}
+        "{toy}
 [[curriculum.phase]]
 name = \"learn\"
 success = 0.3

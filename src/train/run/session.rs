@@ -180,16 +180,15 @@ impl Run<'_> {
     /// advances where the uninterrupted one does.
     pub(super) fn evaluate(&mut self) -> Result<bool> {
         let cfg = &self.cfg;
-        let mut inner = self
-            .eval_choice
-            .make_vec_env(cfg.ppo.num_envs, cfg.eval.seed, cfg.threads)?;
+        let seed = cfg.eval.validation_seed.unwrap_or(cfg.eval.seed);
+        let mut inner = self.eval_choice.make_vec_env(cfg.ppo.num_envs, seed, cfg.threads)?;
         let mut env = StopOnRequest {
             env: inner.as_mut(),
             stop: self.stop.as_deref(),
             abandoned: false,
         };
         let mut policy = self.learner.policy();
-        let mut rng = stream(cfg.eval.seed, STREAM_EVAL);
+        let mut rng = stream(seed, STREAM_EVAL);
         let m = evaluate(
             &mut policy,
             &mut env,
