@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod bench;
+mod courses;
 mod eval;
 mod export;
 mod fly;
@@ -65,6 +66,8 @@ enum Command {
     Plan(plan::PlanArgs),
     /// Write a self-contained HTML page that shows flights in 3D (play, scrub, telemetry).
     View(view::ViewArgs),
+    /// Write a held-out course set (validation or test) for `flyonic eval --trajectories`.
+    Courses(courses::CoursesArgs),
     /// Check (or --write) the results tables of README.md and results/README.md against results/index.toml.
     Results(results::ResultsArgs),
     /// Train a shipped result's recipe from scratch and evaluate it beside the shipped numbers.
@@ -88,6 +91,7 @@ pub fn main() -> ExitCode {
         Command::Export(a) => export::run(a),
         Command::View(a) => view::run(a),
         Command::Plan(a) => plan::run(a),
+        Command::Courses(a) => courses::run(a),
         Command::Results(a) => results::run(a),
         Command::Reproduce(a) => results::reproduce(a),
         Command::TunePid(a) => pid::tune(a),

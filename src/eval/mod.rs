@@ -1,7 +1,8 @@
 //! Evaluating a controller: the paper's protocol on a seeded test set ([`protocol`]), a trained
 //! policy as a controller ([`policy_controller`]), the robustness report ([`robustness`]) and
-//! split times against a reference lap ([`splits`]).
+//! split times against a reference lap ([`splits`]), held-out course sets ([`course_sets`]).
 
+pub mod course_sets;
 pub mod policy_controller;
 pub mod protocol;
 pub mod robustness;

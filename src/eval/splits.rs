@@ -1,5 +1,5 @@
 //! Split times: the instant a flight reached each target, and the comparison with a reference
-//! flight of the same course, segment by segment (docs/evaluation.md, "Split times").
+//! flight of the same course, segment by segment (docs/training.md, "Split times").
 //!
 //! From a flight's samples `(t_j, reached_j, speed_j)`, with `reached` the number of targets
 //! reached so far (the start counts as the first), target `k` (1-based, start = 1) is reached at

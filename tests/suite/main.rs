@@ -11,6 +11,7 @@ mod cases_julia_harness;
 mod cases_non_finite;
 mod cases_roundtrip;
 mod configs_parse;
+mod course_sets;
 mod curriculum;
 mod env_api;
 mod env_bench;
