@@ -68,7 +68,7 @@ const char *flyonic_last_error_message(void);
 /* ---- One environment ---------------------------------------------------------------------- */
 
 /* Create an environment from a TOML text with the keys of the [env] table (docs/environments.md);
- * `env = "quadrotor3d" | "vtol2d" | "office"` is required, e.g. "env = \"vtol2d\"\nr_tol = 0.3".
+ * `env = "quadrotor3d" | "vtol2d" | "office" | "vtol3d"` is required, e.g. "env = \"vtol2d\"\nr_tol = 0.3".
  * A whole run config (with an [env] table) gives the env `flyonic eval` flies its policy on:
  * [eval] env and the last [[curriculum.phase]]'s env over [env]. Reset it before stepping. */
 int flyonic_env_create(const char *config_toml, flyonic_env **out);

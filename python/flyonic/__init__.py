@@ -1,7 +1,7 @@
 """flyonic: the Flyonic drone simulator and its PPO training, in Rust, for Python.
 
 Gymnasium environments (``flyonic/Quadrotor3d-v0``, ``flyonic/Vtol2d-v0``, ``flyonic/Office-v0``,
-registered on import), a native vector environment, trained policies, the paper's evaluation
+``flyonic/Vtol3d-v0``, registered on import), a native vector environment, trained policies, the paper's evaluation
 protocol and training. Everything runs in the Rust library; see docs/python.md.
 """
 

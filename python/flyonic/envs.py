@@ -20,6 +20,7 @@ ENV_IDS = {
     "flyonic/Quadrotor3d-v0": "quadrotor3d",
     "flyonic/Vtol2d-v0": "vtol2d",
     "flyonic/Office-v0": "office",
+    "flyonic/Vtol3d-v0": "vtol3d",
 }
 #: Env kind → Gymnasium id.
 KIND_IDS = {kind: env_id for env_id, kind in ENV_IDS.items()}
@@ -134,7 +135,7 @@ def reduce_env(env) -> tuple:
 
 
 class FlyonicEnv(gym.Env):
-    """One flyonic environment: ``kind`` is ``"quadrotor3d"``, ``"vtol2d"`` or ``"office"``.
+    """One flyonic environment: ``kind`` is ``"quadrotor3d"``, ``"vtol2d"``, ``"office"`` or ``"vtol3d"``.
 
     ``config``: the keys of the ``[env]`` table of the TOML configs (see ``config_argument``).
     ``action_space`` is the range that has an effect (``metadata["declared_action_space"]`` the

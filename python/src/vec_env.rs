@@ -25,10 +25,11 @@ const MAX_ENVS: usize = 1 << 20;
 /// The most waypoints over all envs of one vector env (a few GB of course buffers).
 const MAX_COURSE_POINTS: usize = 1 << 26;
 
-/// The Rust vector env of either vehicle.
+/// The Rust vector env of any vehicle.
 enum AnyVec {
     Quadrotor(VecEnv<Quadrotor>),
     Tailsitter(VecEnv<PlanarTailsitter>),
+    Tailsitter3d(VecEnv<flyonic::env::Tailsitter>),
 }
 
 /// `$body` with `$v` bound to the `VecEnv` inside an [`AnyVec`].
@@ -37,6 +38,7 @@ macro_rules! on_vec {
         match $e {
             AnyVec::Quadrotor($v) => $body,
             AnyVec::Tailsitter($v) => $body,
+            AnyVec::Tailsitter3d($v) => $body,
         }
     };
 }
@@ -140,6 +142,7 @@ impl NativeVecEnv {
                 build(&cfg, num_envs, threads, mode).map(AnyVec::Quadrotor)
             }
             EnvKind::Vtol2d => build(&cfg, num_envs, threads, mode).map(AnyVec::Tailsitter),
+            EnvKind::Vtol3d => build(&cfg, num_envs, threads, mode).map(AnyVec::Tailsitter3d),
         }
         .map_err(to_py)?;
         let n = num_envs;

@@ -35,6 +35,24 @@ def test_ids_are_registered_and_make_gives_the_flyonic_env():
     assert made.unwrapped.metadata["phase"] == "fast"
 
 
+def test_vtol3d_is_the_tailsitter_in_3d_with_its_flaps():
+    env = gym.make("flyonic/Vtol3d-v0")
+    assert env.observation_space.shape == (21,)
+    np.testing.assert_array_equal(env.action_space.low, [0.1, 0.1, -0.87, -0.87])
+    np.testing.assert_array_equal(env.action_space.high, [1.2, 1.2, 0.79, 0.79])
+    obs, _ = env.reset(seed=3)
+    assert obs[2] == 0.0 and obs[5] == 1.0  # at the origin, nose up
+    assert obs[17] >= 1.5  # the first target lies 1.5–7 m above the start
+    obs, reward, terminated, truncated, info = env.step(np.array([0.73575, 0.73575, -0.0342, -0.0342]))
+    assert obs.shape == (21,) and np.isfinite(reward)
+    env.close()
+    vec = flyonic.VectorEnv("vtol3d", 4)
+    o, _ = vec.reset(seed=1)
+    assert o.shape == (4, 21)
+    o, r, term, trunc, info = vec.step(np.tile([0.8, 0.8, 0.0, 0.0], (4, 1)))
+    assert o.shape == (4, 21) and r.shape == (4,)
+
+
 def test_spaces_are_the_effective_ranges_with_names():
     q = flyonic.FlyonicEnv("quadrotor3d")
     assert q.observation_space.shape == (21,) and q.observation_space.dtype == np.float64

@@ -1,6 +1,6 @@
 //! The one place where the trainer turns the `[env]` table of a config into environments.
 //!
-//! `env = "quadrotor3d" | "vtol2d" | "office"` goes to the flight environments of
+//! `env = "quadrotor3d" | "vtol2d" | "office" | "vtol3d"` goes to the flight environments of
 //! [`crate::env`] (the rest of the table is an [`EnvConfig`] file, merged onto that kind's
 //! faithful defaults); `env = "point_mass"` is the toy task of [`crate::env::vec::point_mass`]. A new
 //! environment is one more arm in [`EnvChoice::parse`] and in the two `make_*` functions.
@@ -13,7 +13,7 @@ use crate::{Error, Result};
 /// Every environment kind a config's `env` key and a checkpoint's `env_kind` may name (an
 /// allow-list: a checkpoint naming another is refused on load, so no other text reaches the
 /// files written from it).
-pub const ENV_KINDS: [&str; 4] = ["quadrotor3d", "vtol2d", "office", "point_mass"];
+pub const ENV_KINDS: [&str; 5] = ["quadrotor3d", "vtol2d", "office", "vtol3d", "point_mass"];
 
 /// [`ENV_KINDS`] as the allowed values of an error message: `must be "quadrotor3d", … or
 /// "point_mass"`.
@@ -70,7 +70,7 @@ impl EnvChoice {
         };
         match kind {
             "point_mass" => Ok(EnvChoice::PointMass(PointMassConfig::from_table(table)?)),
-            "quadrotor3d" | "vtol2d" | "office" => Ok(EnvChoice::Flight(Box::new(
+            "quadrotor3d" | "vtol2d" | "office" | "vtol3d" => Ok(EnvChoice::Flight(Box::new(
                 EnvConfig::from_table(table, "[env] table").map_err(prefix_env)?,
             ))),
             other => Err(Error::invalid(

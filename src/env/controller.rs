@@ -1,5 +1,6 @@
 //! Controllers that fly an environment: the interface a trained policy implements too.
 
+use crate::env::EnvKind;
 use crate::env::config::EnvConfig;
 use crate::env::environment::BoxSpace;
 use crate::env::quadrotor3d::Quadrotor;
@@ -28,14 +29,18 @@ impl HoverController {
     /// The constant action that holds the vehicle's weight at its start attitude:
     /// Quadrotor3d/Office: every motor at `a = p/22000` with `A p² + B p + C = m‖g‖/4`
     /// ([`Quadrotor::hover_action`]); Vtol2d: both rotors at `m‖g‖/2` N, clamped to
-    /// [f_min, f_max] ([`PlanarTailsitter::hover_thrust`]). With gravity off this is the lowest
+    /// [f_min, f_max] ([`PlanarTailsitter::hover_thrust`]); Vtol3d: the same, flaps at 0. With gravity off this is the lowest
     /// command (the Crazyflie still makes its thrust floor C per motor).
     pub fn for_config(cfg: &EnvConfig) -> Result<Self> {
         let g = gravity_magnitude(cfg);
-        let action = if cfg.env.is_quadrotor() {
-            vec![Quadrotor::from_config(cfg)?.hover_action(g); 4]
-        } else {
-            vec![PlanarTailsitter::from_config(cfg)?.hover_thrust(g); 2]
+        let action = match cfg.env {
+            EnvKind::Quadrotor3d | EnvKind::Office => vec![Quadrotor::from_config(cfg)?.hover_action(g); 4],
+            EnvKind::Vtol2d => vec![PlanarTailsitter::from_config(cfg)?.hover_thrust(g); 2],
+            EnvKind::Vtol3d => {
+                let mut a = vec![0.0; 4];
+                crate::env::Tailsitter::from_config(cfg)?.hover_action(g, &mut a);
+                a
+            }
         };
         Ok(HoverController { action })
     }

@@ -18,6 +18,11 @@ pub enum EnvKind {
     #[serde(rename = "office")]
     #[cfg_attr(feature = "cli", value(name = "office"))]
     Office,
+    /// The ETH tailsitter in full 3D with its wing, through random 3D waypoints (not in the
+    /// original: docs/environments.md, Vtol3d).
+    #[serde(rename = "vtol3d")]
+    #[cfg_attr(feature = "cli", value(name = "vtol3d"))]
+    Vtol3d,
 }
 
 impl EnvKind {
@@ -27,6 +32,7 @@ impl EnvKind {
             EnvKind::Quadrotor3d => "quadrotor3d",
             EnvKind::Vtol2d => "vtol2d",
             EnvKind::Office => "office",
+            EnvKind::Vtol3d => "vtol3d",
         }
     }
 
@@ -46,6 +52,11 @@ impl EnvKind {
 
     /// Whether the Crazyflie flies it (Quadrotor3d dynamics and observation).
     pub fn is_quadrotor(self) -> bool {
-        !matches!(self, EnvKind::Vtol2d)
+        matches!(self, EnvKind::Quadrotor3d | EnvKind::Office)
+    }
+
+    /// Whether the ETH tailsitter flies it (vtol2d, vtol3d).
+    pub fn is_tailsitter(self) -> bool {
+        !self.is_quadrotor()
     }
 }

@@ -1,9 +1,10 @@
 //! Reinforcement-learning environments (docs/environments.md) and their vectorised form.
 //!
-//! Three environments share one implementation, [`WaypointEnv`], generic over the vehicle:
+//! Four environments share one implementation, [`WaypointEnv`], generic over the vehicle:
 //! [`Quadrotor3d`] (Crazyflie, 21 observations, 4 actions), the office track (a [`Quadrotor3d`]
-//! configured by [`EnvConfig::office`]) and [`Vtol2d`] (ETH tailsitter in the x–z plane, 11
-//! observations, 2 actions). Build them from an [`EnvConfig`] with [`make_env`] (one env,
+//! configured by [`EnvConfig::office`]), [`Vtol2d`] (ETH tailsitter in the x–z plane, 11
+//! observations, 2 actions) and [`Vtol3d`] (the tailsitter in 3D with its wing, 21 observations,
+//! 2 rotor thrusts and 2 flap angles). Build them from an [`EnvConfig`] with [`make_env`] (one env,
 //! Gymnasium-style [`Environment`]) or [`make_vec_env`] (N envs with auto-reset,
 //! [`VecEnvironment`]).
 
@@ -24,6 +25,7 @@ pub mod throughput;
 pub mod vec;
 pub mod vehicle;
 pub mod vtol2d;
+pub mod vtol3d;
 pub mod waypoint_env;
 
 pub use choice::EnvChoice;
@@ -37,6 +39,7 @@ pub use vec::waypoint::{env_rng, AutoReset, VecEnv, MIN_ENVS_PER_THREAD};
 pub use vec::{EpisodeSummary, VecEnvironment};
 pub use vehicle::Vehicle;
 pub use vtol2d::{PlanarTailsitter, Vtol2d};
+pub use vtol3d::{Tailsitter, Vtol3d};
 pub use waypoint_env::{StepOutcome, WaypointEnv};
 
 use crate::error::Result;
@@ -46,6 +49,7 @@ pub fn make_env(cfg: &EnvConfig) -> Result<Box<dyn Environment + Send>> {
     Ok(match cfg.env {
         EnvKind::Quadrotor3d | EnvKind::Office => Box::new(Quadrotor3d::new(cfg)?),
         EnvKind::Vtol2d => Box::new(Vtol2d::new(cfg)?),
+        EnvKind::Vtol3d => Box::new(Vtol3d::new(cfg)?),
     })
 }
 
@@ -67,5 +71,6 @@ pub fn make_vec_env(
         EnvKind::Vtol2d => Box::new(VecEnv::<vtol2d::PlanarTailsitter>::new(
             cfg, n_envs, seed, threads,
         )?),
+        EnvKind::Vtol3d => Box::new(VecEnv::<vtol3d::Tailsitter>::new(cfg, n_envs, seed, threads)?),
     })
 }

@@ -26,10 +26,9 @@ pub struct PlanarTailsitter {
 }
 
 impl PlanarTailsitter {
-    /// Rotor thrust that holds the weight with the nose up: `m·g/2` per rotor, clamped to
-    /// [f_min, f_max] (0.73575 N for the ETH tailsitter at g = 9.81).
+    /// Rotor thrust that holds the weight with the nose up ([`VtolParams::hover_thrust`]).
     pub fn hover_thrust(&self, gravity: f64) -> f64 {
-        (self.params.body.mass() * gravity / 2.0).clamp(self.params.f_min, self.params.f_max)
+        self.params.hover_thrust(gravity)
     }
 }
 

@@ -7,9 +7,9 @@
 //! [`super::search`] finds a feasible plan, not a proven minimum: docs/planning.md).
 
 use crate::env::config::{EnvConfig, StartPosition};
-use crate::env::kind::EnvKind;
+
 use crate::env::quadrotor3d::PWM_PER_ACTION;
-use crate::env::{PlanarTailsitter, Quadrotor, Vehicle};
+use crate::env::{Quadrotor, Vehicle};
 use crate::error::{Error, Result};
 use crate::sim::model::crazyflie_model;
 use crate::Vec3;
@@ -64,7 +64,7 @@ impl PointMass {
     /// is not covered, see docs/planning.md).
     pub fn for_env(cfg: &EnvConfig) -> Result<Self> {
         let (thrust, mass) = max_thrust(cfg)?;
-        Self::new(thrust / mass, cfg.gravity_w(), cfg.env == EnvKind::Vtol2d)
+        Self::new(thrust / mass, cfg.gravity_w(), cfg.env.is_planar())
     }
 }
 
@@ -77,8 +77,8 @@ pub fn max_thrust(cfg: &EnvConfig) -> Result<(f64, f64)> {
         let w = crazyflie_model(&[pwm; 4], &q.params.thrust);
         Ok((w.force_b.norm(), q.params.body.mass()))
     } else {
-        let v = PlanarTailsitter::from_config(cfg)?;
-        Ok((2.0 * v.params.f_max, v.params.body.mass()))
+        let v = crate::sim::params::VtolParams::eth_vtol();
+        Ok((2.0 * v.f_max, v.body.mass()))
     }
 }
 

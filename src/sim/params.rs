@@ -230,6 +230,12 @@ pub struct VtolParams {
 }
 
 impl VtolParams {
+    /// Rotor thrust that holds the weight with the nose up: `m·g/2` per rotor, clamped to
+    /// [f_min, f_max] (0.73575 N for the ETH tailsitter at g = 9.81).
+    pub fn hover_thrust(&self, gravity: f64) -> f64 {
+        (self.body.mass() * gravity / 2.0).clamp(self.f_min, self.f_max)
+    }
+
     /// `eth_vtol_param` (identical in both stored `VtolsConfig.jl` versions).
     pub fn eth_vtol() -> Self {
         VtolParams {

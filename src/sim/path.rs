@@ -178,6 +178,21 @@ impl WaypointGenerator {
         }
     }
 
+    /// The 3D courses of the tailsitter (not in the original; docs/environments.md, Vtol3d): the
+    /// 2D generator's increments with a lateral one of the same width, `w_i = w_{i−1} + (U(−7, 7),
+    /// U(−7, 7), U(1.5, 7))`.
+    pub fn vtol_spatial() -> Self {
+        WaypointGenerator {
+            start: [0.0; 3],
+            increments: [
+                Increment::Uniform { lo: -7.0, hi: 7.0 },
+                Increment::Uniform { lo: -7.0, hi: 7.0 },
+                Increment::Uniform { lo: 1.5, hi: 7.0 },
+            ],
+            flatten_y: false,
+        }
+    }
+
     /// `generate_straight_trajectory` (office-like, at ground level): start (11, 3, 0.4),
     /// `w_i = w_{i−1} + (U(−8, 0), U(−4, 4), 0)`.
     pub fn horizontal() -> Self {

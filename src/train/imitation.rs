@@ -74,6 +74,7 @@ impl Demonstration {
         let obs = match env_cfg.env {
             EnvKind::Quadrotor3d | EnvKind::Office => record::<Quadrotor>(env_cfg, &cfg.actions, &actions)?,
             EnvKind::Vtol2d => record::<PlanarTailsitter>(env_cfg, &cfg.actions, &actions)?,
+            EnvKind::Vtol3d => record::<crate::env::Tailsitter>(env_cfg, &cfg.actions, &actions)?,
         };
         if obs.len() % obs_dim != 0 {
             return Err(Error::invalid(

@@ -104,7 +104,7 @@ pub fn from_json(
         reference: false,
         course: None,
         vehicle: Some(match f.env {
-            EnvKind::Vtol2d => Vehicle::tailsitter(VtolParams::eth_vtol().prop_distance),
+            EnvKind::Vtol2d | EnvKind::Vtol3d => Vehicle::tailsitter(VtolParams::eth_vtol().prop_distance),
             _ => Vehicle::crazyflie(CrazyflieParams::with_coefficients(coefficients).thrust.arm),
         }),
         end: f.end,
@@ -166,7 +166,7 @@ pub fn from_json(
     if let Some(last) = actions.last().cloned() {
         actions.push(last);
         flight.rotors = Some(match f.env {
-            EnvKind::Vtol2d => Rotors::tailsitter(&actions, &VtolParams::eth_vtol()),
+            EnvKind::Vtol2d | EnvKind::Vtol3d => Rotors::tailsitter(&actions, &VtolParams::eth_vtol()),
             _ => Rotors::crazyflie(&actions, coefficients),
         });
     }

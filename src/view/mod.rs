@@ -123,11 +123,12 @@ impl Rotors {
             command_name: "f [N]",
             command_max: params.f_max,
             thrust_max: params.f_max,
+            // The two rotor thrusts (vtol3d's flap angles follow them in its actions).
             thrust: actions
                 .iter()
-                .map(|a| a.iter().map(|&f| f.clamp(params.f_min, params.f_max)).collect())
+                .map(|a| a.iter().take(2).map(|&f| f.clamp(params.f_min, params.f_max)).collect())
                 .collect(),
-            command: actions.to_vec(),
+            command: actions.iter().map(|a| a.iter().take(2).copied().collect()).collect(),
         }
     }
 }

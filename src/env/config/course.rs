@@ -20,6 +20,9 @@ pub enum GeneratorKind {
     /// `generate_straight_trajectory` (office-like, horizontal): start (11, 3, 0.4),
     /// increments (U(−8,0), U(−4,4), 0).
     Horizontal,
+    /// The tailsitter's 3D courses (vtol3d, not in the original): increments (U(−7,7), U(−7,7),
+    /// U(1.5,7)).
+    VtolSpatial,
     /// No preset: `start`, `x`, `y`, `z` and `flatten_y` must all be given.
     Custom,
     /// A fixed list `points` of N + 1 points (the office track is one).
@@ -109,6 +112,7 @@ impl WaypointConfig {
             GeneratorKind::Planar => Some(WaypointGenerator::planar()),
             GeneratorKind::PlanarForward => Some(WaypointGenerator::planar_forward()),
             GeneratorKind::Horizontal => Some(WaypointGenerator::horizontal()),
+            GeneratorKind::VtolSpatial => Some(WaypointGenerator::vtol_spatial()),
             GeneratorKind::Custom => None,
             GeneratorKind::Fixed => {
                 for (name, given) in [

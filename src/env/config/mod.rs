@@ -267,6 +267,16 @@ impl EnvConfig {
         }
     }
 
+    /// Vtol3d (not in the original): the tailsitter of [`EnvConfig::vtol2d`] in full 3D, r_tol
+    /// 1.0, N = 4, the `vtol_spatial` generator, start at the origin with the nose up.
+    pub fn vtol3d() -> Self {
+        EnvConfig {
+            env: EnvKind::Vtol3d,
+            waypoints: WaypointConfig::preset(GeneratorKind::VtolSpatial),
+            ..Self::vtol2d()
+        }
+    }
+
     /// `RL_PPO_quadcopter_3D_office`: the fixed office track (N = 9, time limit 27 s), starting at
     /// its first point (11, 3, 0.4).
     pub fn office() -> Self {
@@ -288,6 +298,7 @@ impl EnvConfig {
             EnvKind::Quadrotor3d => Self::quadrotor3d(),
             EnvKind::Vtol2d => Self::vtol2d(),
             EnvKind::Office => Self::office(),
+            EnvKind::Vtol3d => Self::vtol3d(),
         }
     }
 
@@ -339,15 +350,15 @@ impl EnvConfig {
                 Error::invalid(
                     "env",
                     v.to_string(),
-                    "must be \"quadrotor3d\", \"vtol2d\" or \"office\"",
+                    "must be \"quadrotor3d\", \"vtol2d\", \"office\" or \"vtol3d\"",
                 )
             })?,
         };
-        if kind == EnvKind::Vtol2d && patch.contains_key("coefficients") {
+        if kind.is_tailsitter() && patch.contains_key("coefficients") {
             return Err(Error::invalid(
                 "coefficients",
                 patch["coefficients"].to_string(),
-                "selects the Crazyflie set; vtol2d flies the ETH tailsitter (remove the key)",
+                format!("selects the Crazyflie set; {} flies the ETH tailsitter (remove the key)", kind.name()),
             ));
         }
         let base = Self::default_for(kind);
@@ -367,12 +378,12 @@ impl EnvConfig {
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
-    /// The config as TOML (every field written out, except `coefficients` for vtol2d, which
+    /// The config as TOML (every field written out, except `coefficients` for the tailsitter, which
     /// refuses that Crazyflie key), which [`EnvConfig::from_toml_str`] reads back to this config.
     pub fn to_toml_string(&self) -> Result<String> {
         let err = |e: String| Error::Other(format!("cannot write the env config as TOML: {e}"));
         let mut table = toml::Table::try_from(self).map_err(|e| err(e.to_string()))?;
-        if self.env == EnvKind::Vtol2d {
+        if self.env.is_tailsitter() {
             table.remove("coefficients");
         }
         toml::to_string(&table).map_err(|e| err(e.to_string()))
@@ -651,7 +662,7 @@ mod tests {
 
     #[test]
     fn defaults_validate() {
-        for kind in [EnvKind::Quadrotor3d, EnvKind::Vtol2d, EnvKind::Office] {
+        for kind in [EnvKind::Quadrotor3d, EnvKind::Vtol2d, EnvKind::Office, EnvKind::Vtol3d] {
             EnvConfig::default_for(kind).validate().unwrap();
         }
         // Office: N = 9 ⇒ time limit 27 s (docs/environments.md, Termination).
@@ -661,7 +672,7 @@ mod tests {
 
     #[test]
     fn toml_round_trip_of_every_default() {
-        for kind in [EnvKind::Quadrotor3d, EnvKind::Vtol2d, EnvKind::Office] {
+        for kind in [EnvKind::Quadrotor3d, EnvKind::Vtol2d, EnvKind::Office, EnvKind::Vtol3d] {
             let cfg = EnvConfig::default_for(kind);
             let text = cfg.to_toml_string().unwrap();
             assert_eq!(EnvConfig::from_toml_str(&text, "t").unwrap(), cfg, "{kind:?}");

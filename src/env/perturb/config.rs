@@ -302,17 +302,18 @@ impl Randomize {
         for (name, d) in PARAMETERS.iter().zip(self.entries()) {
             let Some(d) = d else { continue };
             let field = format!("randomize.{name}");
-            if kind == EnvKind::Vtol2d {
+            if kind.is_tailsitter() {
                 let why = match *name {
-                    "rotor_torque" => Some(
+                    "rotor_torque" if kind == EnvKind::Vtol2d => Some(
                         "the tailsitter's propeller reaction torque acts about x_B, which the 2D \
                          restriction removes: it has no effect in vtol2d",
                     ),
+                    "rotor_torque" => Some("the tailsitter's propeller torque is not randomised (yet)"),
                     "rotation_damping" => Some("the ETH tailsitter has no rotation damping (D = 0)"),
                     _ => None,
                 };
                 if let Some(why) = why {
-                    return Err(Error::invalid(field, "given", format!("not for vtol2d: {why}")));
+                    return Err(Error::invalid(field, "given", format!("not for {}: {why}", kind.name())));
                 }
             }
             let zero_allowed = matches!(*name, "rotor_torque" | "rotation_damping" | "gravity");
@@ -422,19 +423,26 @@ impl Motor {
 
     fn validate(&self, kind: EnvKind) -> Result<()> {
         let rotors = kind.rotors();
-        if kind == EnvKind::Vtol2d {
+        if kind == EnvKind::Vtol3d {
+            return Err(Error::invalid(
+                "motor",
+                "given",
+                "not for vtol3d (yet): its actions include the flap angles, whose servos have no model here",
+            ));
+        }
+        if kind.is_tailsitter() {
             if self.acts_on == MotorInput::Pwm {
                 return Err(Error::invalid(
                     "motor.acts_on",
                     "\"pwm\"",
-                    "vtol2d's actions are rotor thrusts (no PWM): use \"thrust\"",
+                    format!("{}'s actions are rotor thrusts (no PWM): use \"thrust\"", kind.name()),
                 ));
             }
             if self.time_constant.is_none() {
                 return Err(Error::invalid(
                     "motor.time_constant",
                     "missing",
-                    "vtol2d needs it: the default is the Crazyflie's, not the ETH tailsitter's motors",
+                    format!("{} needs it: the default is the Crazyflie's, not the ETH tailsitter's motors", kind.name()),
                 ));
             }
         }
