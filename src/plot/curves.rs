@@ -13,8 +13,12 @@
 //! ```
 //!
 //! The first four are the paper's Fig. 3; the `train_*` ones have a point per PPO update, so a
-//! young run shows curves before its evaluations do. In a run with a curriculum every chart marks
-//! the start of each phase after the first with a dashed vertical line labelled with its name.
+//! young run shows curves before its evaluations do, drawn faint under their trailing mean over
+//! [`SMOOTHING`] updates. Every chart names its run and config under its title and spans the same
+//! steps (0 to the run's last row); a velocity or time point made of fewer than
+//! [`FEW_SUCCESSES`] successful flights is labelled with their count (`n = 3`). In a run with a
+//! curriculum every chart marks the start of each phase after the first with a dashed vertical line
+//! labelled with its name.
 
 use crate::eval::protocol::EvalMetrics;
 use crate::io::write_atomic;
@@ -61,6 +65,35 @@ impl TrainObserver for PlotCurves<'_> {
     fn on_finish(&mut self, summary: &TrainSummary) {
         self.0.on_finish(summary)
     }
+}
+
+/// Updates in the trailing mean drawn over each `train_*` curve.
+pub const SMOOTHING: usize = 20;
+/// Below this many successful flights a velocity or time point shows its count.
+pub const FEW_SUCCESSES: f64 = 10.0;
+
+/// The subtitle of a run's charts: its directory and config (`run NAME · config.toml: env E,
+/// seed S`; what of it cannot be read is left out).
+fn run_subtitle(out: &Path) -> String {
+    let name = out
+        .canonicalize()
+        .ok()
+        .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| out.display().to_string());
+    let cfg: Option<toml::Table> = crate::io::read_config_text(&out.join("config.toml"))
+        .ok()
+        .and_then(|t| t.parse().ok());
+    let Some(cfg) = cfg else {
+        return format!("run {name}");
+    };
+    let env = cfg.get("env").and_then(|e| e.get("env")).and_then(|v| v.as_str()).unwrap_or("?");
+    let seed = cfg.get("seed").and_then(|v| v.as_integer()).map_or("?".into(), |s| s.to_string());
+    let phases = cfg
+        .get("curriculum")
+        .and_then(|c| c.get("phase"))
+        .and_then(|p| p.as_array())
+        .map_or(String::new(), |p| format!(", {} phases", p.len()));
+    format!("run {name} · its config.toml: env {env}, seed {seed}{phases}")
 }
 
 /// z of the two-sided 95 % normal quantile.
@@ -110,6 +143,13 @@ pub fn render_with_phases(out: &Path, phases: &[(f64, String)]) -> Result<()> {
         .as_slice()
     };
     let step = col("step");
+    let successes: Vec<f64> = col("success_rate").iter().zip(col("episodes")).map(|(p, n)| (p * n).round()).collect();
+    let few: Vec<(usize, String)> = successes
+        .iter()
+        .enumerate()
+        .filter(|(_, &k)| k > 0.0 && k < FEW_SUCCESSES)
+        .map(|(i, k)| (i, format!("n = {k}")))
+        .collect();
     let mut success = Series::new("success rate", pairs(step, col("success_rate")));
     success.band = Some(Band {
         label: "95 % Wilson interval".into(),
@@ -121,20 +161,16 @@ pub fn render_with_phases(out: &Path, phases: &[(f64, String)]) -> Result<()> {
     });
     let mut rate = LineChart::new("Success rate", "vector steps", "success rate", vec![success]);
     rate.y_range = Some((-0.02, 1.02));
-    let mut velocity = LineChart::new(
-        "Average velocity of successful flights",
-        "vector steps",
-        "m/s",
-        vec![Series::new("avg velocity", pairs(step, col("avg_velocity")))],
-    );
+    let mut avg_velocity = Series::new("avg velocity", pairs(step, col("avg_velocity")));
+    avg_velocity.notes = few.clone();
+    let mut velocity = LineChart::new("Average velocity of successful flights", "vector steps", "m/s", vec![avg_velocity]);
+    let mut avg_time = Series::new("average", pairs(step, col("avg_completion_time")));
+    avg_time.notes = few;
     let mut time = LineChart::new(
         "Completion time of successful flights",
         "vector steps",
         "s",
-        vec![
-            Series::new("average", pairs(step, col("avg_completion_time"))),
-            Series::new("best", pairs(step, col("best_completion_time"))),
-        ],
+        vec![avg_time, Series::new("best", pairs(step, col("best_completion_time")))],
     );
     for c in [&mut velocity, &mut time] {
         c.empty_note = "no successful flight yet".into();
@@ -174,16 +210,18 @@ pub fn render_with_phases(out: &Path, phases: &[(f64, String)]) -> Result<()> {
         } else {
             format!("train_{col}")
         };
-        let mut c = LineChart::new(
-            title,
-            "vector steps",
-            unit,
-            vec![Series::new(col, pairs(&t[0], &t[k + 1]))],
-        );
+        let mut raw = Series::new(col, pairs(&t[0], &t[k + 1]));
+        let smooth = raw.trailing_mean(&format!("mean of the last {SMOOTHING} updates"), SMOOTHING);
+        raw.faint = true;
+        let mut c = LineChart::new(title, "vector steps", unit, vec![raw, smooth]);
         c.empty_note = "no PPO update yet".into();
         charts.push((file, c));
     }
+    let last = step.iter().chain(&t[0]).chain(phases.iter().map(|p| &p.0)).copied().filter(|x| x.is_finite()).fold(0.0, f64::max);
+    let subtitle = run_subtitle(out);
     for (file, mut c) in charts {
+        c.subtitle = subtitle.clone();
+        c.x_range = Some((0.0, if last > 0.0 { last } else { 1.0 }));
         c.markers = phases
             .iter()
             .map(|(x, name)| Marker {

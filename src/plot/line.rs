@@ -26,6 +26,11 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Optional interval around the points.
     pub band: Option<Band>,
+    /// Drawn thin and translucent (the raw curve under its smoothed line).
+    pub faint: bool,
+    /// A short note beside some points (`(index into points, text)`), e.g. the few successes an
+    /// average is made of.
+    pub notes: Vec<(usize, String)>,
 }
 
 impl Series {
@@ -35,7 +40,22 @@ impl Series {
             name: name.into(),
             points,
             band: None,
+            faint: false,
+            notes: Vec::new(),
         }
+    }
+
+    /// The trailing mean over the last `window` finite points (fewer at the start): the smoothed
+    /// line `ȳ_k = mean(y_j : k − window < j ≤ k, y_j finite)` of a noisy series, named `name`.
+    pub fn trailing_mean(&self, name: &str, window: usize) -> Series {
+        let mut out = Vec::with_capacity(self.points.len());
+        for (k, &(x, _)) in self.points.iter().enumerate() {
+            let from = (k + 1).saturating_sub(window.max(1));
+            let ys: Vec<f64> = self.points[from..=k].iter().map(|p| p.1).filter(|y| y.is_finite()).collect();
+            let y = if ys.is_empty() { f64::NAN } else { ys.iter().sum::<f64>() / ys.len() as f64 };
+            out.push((x, y));
+        }
+        Series::new(name, out)
     }
 }
 
@@ -61,6 +81,10 @@ pub struct LineChart {
     pub series: Vec<Series>,
     /// Fixed y range (e.g. `[0, 1]` for a rate); `None` fits the data.
     pub y_range: Option<(f64, f64)>,
+    /// Fixed x range (the charts of one run share it); `None` fits the data and markers.
+    pub x_range: Option<(f64, f64)>,
+    /// A line under the title in small grey type (the run and its config); empty: none.
+    pub subtitle: String,
     /// Shown in the plot area when no series has a finite point (e.g. "no successful flight yet").
     pub empty_note: String,
     /// Dashed vertical lines, drawn behind the series (default: none); their x values count in
@@ -115,6 +139,8 @@ impl LineChart {
             y_label: y_label.into(),
             series,
             y_range: None,
+            x_range: None,
+            subtitle: String::new(),
             empty_note: "no data yet".into(),
             markers: Vec::new(),
         }
@@ -131,7 +157,9 @@ impl LineChart {
     pub fn to_svg(&self) -> String {
         let empty = self.finite_points().next().is_none();
         let marks = self.markers.iter().map(|m| m.x);
-        let (x0, x1) = x_range(extent(self.finite_points().map(|p| p.0).chain(marks)));
+        let (x0, x1) = self
+            .x_range
+            .unwrap_or_else(|| x_range(extent(self.finite_points().map(|p| p.0).chain(marks))));
         let (y0, y1) = self.y_range.unwrap_or_else(|| {
             let bands = self
                 .series
@@ -156,6 +184,14 @@ impl LineChart {
             W / 2.0,
             escape(&self.title)
         );
+        if !self.subtitle.is_empty() {
+            let _ = writeln!(
+                s,
+                r##"<text class="subtitle" x="{}" y="37" text-anchor="middle" font-size="10" fill="#666">{}</text>"##,
+                W / 2.0,
+                escape(&self.subtitle)
+            );
+        }
         let yt = nice_ticks(y0, y1, 6);
         for (t, label) in yt.iter().zip(tick_labels(&yt)) {
             let y = sy(*t);
@@ -239,17 +275,31 @@ impl LineChart {
                     b.label.clone(),
                 ));
             }
+            let (width, opacity) = if ser.faint { (1.0, 0.35) } else { (1.5, 1.0) };
             let mut seg: Vec<String> = Vec::new();
             for &(x, y) in &ser.points {
                 if x.is_finite() && y.is_finite() {
                     seg.push(format!("{:.1},{:.1}", sx(x), sy(y)));
                 } else {
-                    flush(&mut seg, &mut s, color);
+                    flush(&mut seg, &mut s, color, width, opacity);
                 }
             }
-            flush(&mut seg, &mut s, color);
+            flush(&mut seg, &mut s, color, width, opacity);
+            for (i, text) in &ser.notes {
+                if let Some(&(x, y)) = ser.points.get(*i).filter(|p| p.0.is_finite() && p.1.is_finite()) {
+                    let _ = writeln!(
+                        s,
+                        r#"<text class="count" x="{:.1}" y="{:.1}" font-size="9" fill="{color}" text-anchor="middle">{}</text>"#,
+                        sx(x),
+                        sy(y) - 6.0,
+                        escape(text)
+                    );
+                }
+            }
             legend.push((
-                format!(r#"<line x1="0" y1="0" x2="20" y2="0" stroke="{color}" stroke-width="2"/>"#),
+                format!(
+                    r#"<line x1="0" y1="0" x2="20" y2="0" stroke="{color}" stroke-width="2" stroke-opacity="{opacity}"/>"#
+                ),
                 ser.name.clone(),
             ));
         }
@@ -286,14 +336,14 @@ impl LineChart {
 }
 
 /// Draw the points of one segment: a dot for a single point, else a polyline.
-fn flush(seg: &mut Vec<String>, s: &mut String, color: &str) {
+fn flush(seg: &mut Vec<String>, s: &mut String, color: &str, width: f64, opacity: f64) {
     if seg.len() == 1 {
         let (x, y) = seg[0].split_once(',').expect("x,y");
-        let _ = writeln!(s, r#"<circle cx="{x}" cy="{y}" r="2.5" fill="{color}"/>"#);
+        let _ = writeln!(s, r#"<circle cx="{x}" cy="{y}" r="2.5" fill="{color}" fill-opacity="{opacity}"/>"#);
     } else if seg.len() > 1 {
         let _ = writeln!(
             s,
-            r#"<polyline fill="none" stroke="{color}" stroke-width="1.5" points="{}"/>"#,
+            r#"<polyline fill="none" stroke="{color}" stroke-width="{width}" stroke-opacity="{opacity}" points="{}"/>"#,
             seg.join(" ")
         );
     }

@@ -173,15 +173,23 @@ fn run_plots_from_csv_files() {
         "train_explained_variance.svg",
     ] {
         let s = read(f);
-        assert_eq!(s.matches("<polyline").count(), 1, "{f}: one line of three points");
+        assert_eq!(s.matches("<polyline").count(), 2, "{f}: the raw line of three points and its trailing mean");
+        assert!(s.contains(r#"stroke-opacity="0.35""#), "{f}: the raw line is faint");
         assert!(texts(&s, "note").is_empty(), "{f}");
         assert_distinct(&texts(&s, "xtick"));
+        assert_eq!(legend(&s)[1], "mean of the last 20 updates", "{f}");
+        // Every chart of the run names it and spans the same steps.
+        assert!(texts(&s, "subtitle")[0].starts_with("run "), "{f}");
+        assert_eq!(texts(&s, "xtick"), texts(&rate, "xtick"), "{f}: the x range of the evaluation charts");
     }
+    // The trailing mean of the returns −1.5, −2.5, −3.5: −1.5, −2, −2.5 (hand derivation).
+    let smooth = flyonic::plot::line::Series::new("r", vec![(64.0, -1.5), (128.0, -2.5), (192.0, -3.5)]).trailing_mean("m", 20);
+    assert_eq!(smooth.points, [(64.0, -1.5), (128.0, -2.0), (192.0, -2.5)]);
     // Two evaluations: the band is a polygon over both (4 corners).
     std::fs::write(
         d.join("eval.csv"),
         "step,transitions,episodes,success_rate,avg_velocity,avg_completion_time,best_completion_time,\
-         mean_return,mean_length\n1600,1,40,0.25,1,2,1.5,-3,100\n3200,2,40,0.5,1.2,2.5,2,-1,90\n",
+         mean_return,mean_length\n1600,1,40,0.25,1,2,1.5,-3,100\n3200,2,40,0.125,1.2,2.5,2,-1,90\n",
     )
     .unwrap();
     render(&d).unwrap();
@@ -191,6 +199,10 @@ fn run_plots_from_csv_files() {
     let pts = poly.split("points=\"").nth(1).unwrap().trim_end_matches('"');
     assert_eq!(pts.split_whitespace().count(), 4, "{pts}");
     assert!(texts(&read("avg_velocity.svg"), "note").is_empty());
+    // 10 successes at the first evaluation, 5 at the second: only the second point is labelled.
+    for f in ["avg_velocity.svg", "completion_time.svg"] {
+        assert_eq!(texts(&read(f), "count"), ["n = 5"], "{f}");
+    }
 }
 
 fn office_hover(steps: usize) -> Trajectory {
