@@ -66,46 +66,58 @@ fn recipes_start_from_scratch() {
     }
 }
 
-/// An experiment is `extends = "../recipes/NAME.toml"` plus the keys it changes: its resolved
-/// config differs from the recipe's exactly under those keys, and each of them changes the value.
-#[test]
-fn experiments_differ_from_their_recipe_only_in_the_keys_they_set() {
-    let recipes = configs_dir().join("recipes").canonicalize().unwrap();
-    for path in configs("experiments") {
-        let name = path.display();
-        let mut written: toml::Table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
-        let base = match written.remove("extends") {
-            Some(toml::Value::String(s)) => path.parent().unwrap().join(s),
-            other => panic!("{name}: extends = {other:?}, expected the path of a recipe"),
-        };
-        assert_eq!(
-            base.canonicalize().unwrap().parent(),
-            Some(recipes.as_path()),
-            "{name}: extends {} is not in configs/recipes/",
-            base.display()
-        );
-        let set: Vec<String> = crate::toml_leaves(&toml::Value::Table(written))
-            .into_keys()
-            .collect();
-        assert!(!set.is_empty(), "{name} changes nothing");
-        let (recipe, experiment) = (leaves(&load(&base)), leaves(&load(&path)));
-        let keys: std::collections::BTreeSet<&String> = recipe.keys().chain(experiment.keys()).collect();
-        for k in keys {
-            if recipe.get(k) != experiment.get(k) {
-                assert!(
-                    set.iter().any(|w| k == w || k.starts_with(&format!("{w}."))),
-                    "{name}: `{k}` differs from {} but the experiment does not set it",
-                    base.display()
-                );
-            }
-        }
-        for w in &set {
-            assert_ne!(
-                recipe.get(w),
-                experiment.get(w),
-                "{name}: `{w}` is set to the recipe's own value"
+/// `path` is `extends = "…"` (a file in `base_dir`) plus the keys it changes: its resolved config
+/// differs from the base's exactly under those keys, and each of them changes the value.
+fn assert_differs_only_in_the_keys_it_sets(path: &Path, base_dir: &Path) {
+    let name = path.display();
+    let mut written: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    let base = match written.remove("extends") {
+        Some(toml::Value::String(s)) => path.parent().unwrap().join(s),
+        other => panic!("{name}: extends = {other:?}, expected the path of a config"),
+    };
+    assert_eq!(
+        base.canonicalize().unwrap().parent(),
+        Some(base_dir.canonicalize().unwrap().as_path()),
+        "{name}: extends {} is not in {}",
+        base.display(),
+        base_dir.display()
+    );
+    let set: Vec<String> = crate::toml_leaves(&toml::Value::Table(written)).into_keys().collect();
+    assert!(!set.is_empty(), "{name} changes nothing");
+    let (recipe, experiment) = (leaves(&load(&base)), leaves(&load(path)));
+    let keys: std::collections::BTreeSet<&String> = recipe.keys().chain(experiment.keys()).collect();
+    for k in keys {
+        if recipe.get(k) != experiment.get(k) {
+            assert!(
+                set.iter().any(|w| k == w || k.starts_with(&format!("{w}."))),
+                "{name}: `{k}` differs from {} but the file does not set it",
+                base.display()
             );
         }
+    }
+    for w in &set {
+        assert_ne!(recipe.get(w), experiment.get(w), "{name}: `{w}` is set to the base's own value");
+    }
+}
+
+/// An experiment is `extends = "../recipes/NAME.toml"` plus the keys it changes.
+#[test]
+fn experiments_differ_from_their_recipe_only_in_the_keys_they_set() {
+    for path in configs("experiments") {
+        assert_differs_only_in_the_keys_it_sets(&path, &configs_dir().join("recipes"));
+    }
+}
+
+/// A variant of the faithful 3D slow phase (configs/paper/variants/, issue of the open questions)
+/// is `extends = "../quadrotor3d_slow.toml"` plus its one key or its stated combination.
+#[test]
+fn paper_variants_differ_from_the_faithful_config_only_in_their_keys() {
+    let variants = configs("paper/variants");
+    assert!(variants.len() >= 5, "{variants:?}");
+    for path in variants {
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains(r#"extends = "../quadrotor3d_slow.toml""#), "{}", path.display());
+        assert_differs_only_in_the_keys_it_sets(&path, &configs_dir().join("paper"));
     }
 }
 
@@ -113,7 +125,7 @@ fn experiments_differ_from_their_recipe_only_in_the_keys_they_set() {
 #[test]
 fn the_configs_readme_names_every_config() {
     let readme = std::fs::read_to_string(configs_dir().join("README.md")).unwrap();
-    for folder in ["paper", "recipes", "experiments"] {
+    for folder in ["paper", "paper/variants", "recipes", "experiments"] {
         for path in configs(folder) {
             let rel = format!("{folder}/{}", path.file_name().unwrap().to_str().unwrap());
             assert!(readme.contains(&rel), "configs/README.md does not name {rel}");
