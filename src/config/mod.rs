@@ -767,10 +767,11 @@ impl TrainConfig {
         diff_values("", &strip(self), &strip(other), &mut out);
         for d in &mut out {
             if d == "train.total_steps" {
-                d.push_str(
-                    " (a linear ppo.lr_schedule anneals the learning rate over it, so a resume cannot \
-                     change it; to train longer start a new run with train.init_from)",
-                );
+                let schedule = toml::Value::try_from(self.ppo.lr_schedule).map_or(String::new(), |v| v.to_string());
+                d.push_str(&format!(
+                    " (ppo.lr_schedule = {schedule} anneals the learning rate over it, so a resume cannot \
+                     change it; to train longer start a new run with train.init_from)"
+                ));
             }
         }
         out

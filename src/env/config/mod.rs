@@ -563,14 +563,14 @@ impl EnvConfig {
             return Err(Error::invalid(
                 "lookahead_targets",
                 self.lookahead_targets,
-                "3 is for the quadrotor envs (quadrotor3d, office); vtol2d shows 2 targets",
+                "3 is for the 3D envs (quadrotor3d, office, vtol3d); vtol2d shows 2 targets",
             ));
         }
         if self.velocity_frame == VelocityFrame::World {
             return Err(Error::invalid(
                 "velocity_frame",
                 "\"world\"",
-                "\"world\" is for the quadrotor envs (quadrotor3d, office); vtol2d observes \"body\"",
+                "\"world\" is for the 3D envs (quadrotor3d, office, vtol3d); vtol2d observes \"body\"",
             ));
         }
         match self.waypoints.resolve()? {
