@@ -69,7 +69,7 @@ struct Index {
 }
 
 /// One `[[result]]` of the index (its header comment describes the fields).
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Entry {
     name: String,
@@ -91,6 +91,62 @@ struct Entry {
     success: f64,
     velocity: Option<f64>,
     time: Option<f64>,
+    /// The recipe's runs with other seeds (the spread of the result), each evaluated as the
+    /// shipped run was: its `source` file under its own `dir`.
+    #[serde(default)]
+    seed_runs: Vec<SeedRun>,
+}
+
+/// Another seed of an entry's recipe (`[[result.seed_runs]]`).
+#[derive(Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SeedRun {
+    seed: u64,
+    dir: String,
+    success: f64,
+    velocity: Option<f64>,
+    time: Option<f64>,
+}
+
+impl Entry {
+    /// Every run of the entry as `(seed, dir, metrics)`: the shipped one first, then `seed_runs`.
+    fn runs(&self) -> Vec<(u64, &str, [Option<f64>; 3])> {
+        let mut out = vec![(
+            self.seeds.first().copied().unwrap_or(0),
+            self.dir.as_str(),
+            [Some(self.success), self.velocity, self.time],
+        )];
+        out.extend(self.seed_runs.iter().map(|r| (r.seed, r.dir.as_str(), [Some(r.success), r.velocity, r.time])));
+        out
+    }
+
+    /// "N seeds: mean (min–max)" of the success rate and the velocity, or "—" with one run.
+    fn spread(&self) -> String {
+        let runs = self.runs();
+        if runs.len() < 2 {
+            return "—".into();
+        }
+        let stat = |k: usize| {
+            let v: Vec<f64> = runs.iter().filter_map(|r| r.2[k]).collect();
+            let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+            let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+            (mean, lo, hi, v.len())
+        };
+        let (s, s0, s1, _) = stat(0);
+        let (v, v0, v1, nv) = stat(1);
+        let seeds: Vec<String> = runs.iter().map(|r| r.0.to_string()).collect();
+        let mut out = format!(
+            "seeds {}: {:.1} % ({:.1}–{:.1})",
+            seeds.join(", "),
+            100.0 * s,
+            100.0 * s0,
+            100.0 * s1
+        );
+        if nv > 0 {
+            out += &format!(", {v:.2} m/s ({v0:.2}–{v1:.2})");
+        }
+        out
+    }
 }
 
 fn read_index(root: &Path) -> Result<Index> {
@@ -171,15 +227,13 @@ fn recorded(root: &Path, e: &Entry) -> Result<[Option<f64>; 3]> {
 fn verify(root: &Path, index: &Index) -> Result<()> {
     for (k, e) in index.result.iter().enumerate() {
         let field = |f: &str| format!("result[{k}].{f} ({}, in {INDEX})", e.name);
-        let got = recorded(root, e)?;
-        let written = [Some(e.success), e.velocity, e.time];
-        for ((name, g), w) in ["success", "velocity", "time"].iter().zip(got).zip(written) {
-            if g != w {
-                return Err(Error::invalid(
-                    field(name),
-                    format!("{w:?}"),
-                    format!("results/{}/{} records {g:?}", e.dir, e.source),
-                ));
+        for (j, (_, dir, written)) in e.runs().into_iter().enumerate() {
+            let got = recorded(root, &Entry { dir: dir.to_string(), seed_runs: Vec::new(), ..e.clone() })?;
+            for ((name, g), w) in ["success", "velocity", "time"].iter().zip(got).zip(written) {
+                if g != w {
+                    let at = if j == 0 { field(name) } else { field(&format!("seed_runs[{}].{name}", j - 1)) };
+                    return Err(Error::invalid(at, format!("{w:?}"), format!("results/{dir}/{} records {g:?}", e.source)));
+                }
             }
         }
         if let Some(check) = &e.check {
@@ -207,11 +261,11 @@ fn or_dash(x: Option<f64>, digits: usize, unit: &str) -> String {
 /// The README's table: one row per result, with links relative to the repository root.
 fn readme_table(index: &Index) -> String {
     let mut s = String::from(
-        "| result | what | success | avg velocity | avg time | evaluation | made by |\n|---|---|---|---|---|---|---|\n",
+        "| result | what | success | avg velocity | avg time | evaluation | over seeds: mean (min–max) | made by |\n|---|---|---|---|---|---|---|---|\n",
     );
     for e in &index.result {
         s += &format!(
-            "| [`{}`](results/{}/) | {} | {} | {} | {} | {} | {} |\n",
+            "| [`{}`](results/{}/) | {} | {} | {} | {} | {} | {} | {} |\n",
             e.name,
             e.dir,
             e.what,
@@ -219,6 +273,7 @@ fn readme_table(index: &Index) -> String {
             or_dash(e.velocity, 2, "m/s"),
             or_dash(e.time, 3, "s"),
             e.protocol,
+            e.spread(),
             e.made_by
         );
     }
@@ -228,7 +283,7 @@ fn readme_table(index: &Index) -> String {
 /// results/README.md's table: every field of the index but its file pointers.
 fn results_table(index: &Index) -> String {
     let mut s = String::from(
-        "| result | directory | recipe | made by | seeds | success | avg velocity | avg time | evaluation (file) | command | wall time, machine |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| result | directory | recipe | made by | seeds | success | avg velocity | avg time | over seeds: mean (min–max) | evaluation (file) | command | wall time, machine |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for e in &index.result {
         let seeds: Vec<String> = e.seeds.iter().map(u64::to_string).collect();
@@ -239,7 +294,7 @@ fn results_table(index: &Index) -> String {
         };
         let step = e.step.map_or(String::new(), |s| format!(", step {s}"));
         s += &format!(
-            "| `{}`: {} | [`{}/`]({}/) | {} | {} | {} | {} | {} | {} | {} (`{}`{}) | `{}` | {}, {} |\n",
+            "| `{}`: {} | [`{}/`]({}/) | {} | {} | {} | {} | {} | {} | {} | {} (`{}`{}) | `{}` | {}, {} |\n",
             e.name,
             e.what,
             e.dir,
@@ -254,6 +309,7 @@ fn results_table(index: &Index) -> String {
             percent(e.success),
             or_dash(e.velocity, 2, "m/s"),
             or_dash(e.time, 3, "s"),
+            e.spread(),
             e.protocol,
             e.source,
             step,

@@ -398,6 +398,10 @@ pub fn write_flight_files(traj: &Trajectory, dir: &Path) -> Result<Vec<PathBuf>>
         ("attitude.svg", attitude_svg(traj)),
         ("actions.svg", actions_svg(traj)),
     ];
+    let mut files = files.to_vec();
+    if traj.env == EnvKind::Vtol3d {
+        files.push(("wing.svg", wing_svg(traj)));
+    }
     let paths: Vec<PathBuf> = files.iter().map(|(name, _)| dir.join(name)).collect();
     let writes: Vec<(&Path, &[u8])> = paths
         .iter()
@@ -526,6 +530,63 @@ pub fn attitude_svg(traj: &Trajectory) -> String {
             .collect()
     };
     time_chart(traj, "Attitude", "angle [°]", series)
+}
+
+/// How the wing carries a vtol3d flight, from each recorded state and the action applied from it
+/// (the next point's; the model of docs/models.md with the ETH parameters):
+///
+/// ```text
+/// α = atan2(v_B,z, v_B,x)  [°],   ν = √(v_B,x² + v_B,z²)  [m/s],   side-slip speed v_B,y  [m/s]
+/// lift / weight = f_lift / (m·g),  f_lift = (kl1 sin α cos²α + kl2 sin³α)·ν² + kl3·f̄
+/// ```
+///
+/// The title gives the share of the flight's time with lift above half the weight ("wing-borne").
+pub fn wing_svg(traj: &Trajectory) -> String {
+    use crate::sim::model::{aerodynamic_force_model, Airflow};
+    let p = crate::sim::params::VtolParams::eth_vtol();
+    let weight = p.body.mass() * 9.81;
+    let n = traj.points.len();
+    let mut alpha = Vec::with_capacity(n);
+    let mut airspeed = Vec::with_capacity(n);
+    let mut slip = Vec::with_capacity(n);
+    let mut lift = Vec::with_capacity(n);
+    let mut borne = 0usize;
+    for (k, pt) in traj.points.iter().enumerate() {
+        let v = crate::Vec3::from(pt.v_b);
+        let flow = Airflow::from_velocity(&v);
+        let a = traj.points.get(k + 1).map_or(&pt.action, |q| &q.action);
+        let a4 = [0, 1, 2, 3].map(|i| a.get(i).copied().unwrap_or(0.0));
+        let l = -aerodynamic_force_model(&a4, &flow, &p).z / weight;
+        borne += usize::from(l > 0.5);
+        alpha.push((pt.t, flow.angle_of_attack.to_degrees()));
+        airspeed.push((pt.t, flow.airspeed));
+        slip.push((pt.t, v.y));
+        lift.push((pt.t, l));
+    }
+    let share = 100.0 * borne as f64 / n.max(1) as f64;
+    let airflow = time_chart(
+        traj,
+        "Airflow",
+        "angle of attack [°], airspeed and side-slip [m/s]",
+        vec![
+            Series::new("angle of attack α [°]", alpha),
+            Series::new("airspeed ν [m/s]", airspeed),
+            Series::new("side-slip speed v_y [m/s]", slip),
+        ],
+    );
+    let lift = time_chart(
+        traj,
+        &format!("Lift / weight (wing-borne, lift > ½ weight, {share:.0} % of the flight)"),
+        "lift / weight",
+        vec![Series::new("lift / weight", lift)],
+    );
+    // The two charts one above the other in one document.
+    let strip = |svg: &str| svg.replacen("<svg ", "<svg y=\"0\" ", 1);
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"640\" height=\"800\" viewBox=\"0 0 640 800\">\n{}<g transform=\"translate(0 400)\">{}</g></svg>\n",
+        strip(&airflow),
+        lift
+    )
 }
 
 /// The actions (rotor commands) over time, one line per action (`EnvSpec::action_names`); the

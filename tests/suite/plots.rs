@@ -330,3 +330,42 @@ fn roll_pitch_yaw_and_quaternion_of_a_known_rotation() {
         assert!((q[k] - expect[k]).abs() < 1e-12, "{q:?} vs {expect:?}");
     }
 }
+
+/// vtol3d flights get wing.svg: the trimmed hover has no airflow, so no lift and 0 % wing-borne;
+/// a flight with sideways tilt and thrust gets airspeed, and the chart's numbers are the model's:
+/// at every point lift/weight = (kl1 sin α cos²α + kl2 sin³α)·ν²/(m g) (kl3 = 0 for the ETH
+/// parameters), recomputed here from the recorded body velocity.
+#[test]
+fn vtol3d_flights_show_how_the_wing_carries_them() {
+    use flyonic::plot::trajectory::{wing_svg, write_flight_files};
+    let cfg = EnvConfig::vtol3d();
+    let mut env = make_env(&cfg).unwrap();
+    let mut hover = HoverController::for_config(&cfg).unwrap();
+    let t = fly(env.as_mut(), &mut hover, &mut env_rng(3, 0), 3, 40).unwrap();
+    let s = wing_svg(&t);
+    assert!(s.contains("0 % of the flight"), "{s}");
+    let d = tmp("wing");
+    let files = write_flight_files(&t, &d).unwrap();
+    assert!(files.iter().any(|f| f.ends_with("wing.svg")));
+    let t2 = office_hover(5);
+    let files = write_flight_files(&t2, &tmp("no-wing")).unwrap();
+    assert!(!files.iter().any(|f| f.ends_with("wing.svg")), "only vtol3d flights");
+    // A random flight: the chart's lift series is the model's lift of each state.
+    let mut random = RandomController::new(env.spec().effective_action_space.clone(), 5);
+    let t = fly(env.as_mut(), &mut random, &mut env_rng(5, 0), 5, 30).unwrap();
+    let p = flyonic::sim::params::VtolParams::eth_vtol();
+    let s = wing_svg(&t);
+    let lifts: Vec<f64> = t
+        .points
+        .iter()
+        .map(|q| {
+            let (vx, vz) = (q.v_b[0], q.v_b[2]);
+            let (a, nu2) = (vz.atan2(vx), vx * vx + vz * vz);
+            (p.kl1 * a.sin() * a.cos().powi(2) + p.kl2 * a.sin().powi(3)) * nu2 / (p.body.mass() * 9.81)
+        })
+        .collect();
+    let borne = lifts.iter().filter(|&&l| l > 0.5).count();
+    let share = format!("{:.0} % of the flight", 100.0 * borne as f64 / lifts.len() as f64);
+    assert!(s.contains(&share), "{share}");
+    assert!(lifts.iter().any(|&l| l != 0.0), "the random flight has airflow");
+}
