@@ -115,6 +115,7 @@ pub fn from_json(
         speed: Vec::with_capacity(f.points.len()),
         omega_b: Some(Vec::with_capacity(f.points.len())),
         rotors: None,
+        flaps: None,
         progress: Some(Vec::with_capacity(f.points.len())),
         reached: Some(Vec::with_capacity(f.points.len())),
         return_so_far: Some(Vec::with_capacity(f.points.len())),
@@ -169,6 +170,11 @@ pub fn from_json(
             EnvKind::Vtol2d | EnvKind::Vtol3d => Rotors::tailsitter(&actions, &VtolParams::eth_vtol()),
             _ => Rotors::crazyflie(&actions, coefficients),
         });
+        if f.env == EnvKind::Vtol3d {
+            let p = VtolParams::eth_vtol();
+            let flap = |a: &[f64], i: usize| a.get(i).map_or(0.0, |d| d.clamp(p.delta_min, p.delta_max));
+            flight.flaps = Some(actions.iter().map(|a| [flap(a, 2), flap(a, 3)]).collect());
+        }
     }
     let course = Course {
         planar: f.env == EnvKind::Vtol2d,
@@ -262,6 +268,7 @@ pub fn from_csv(text: &str, label: &str, description: &str) -> std::result::Resu
         speed: Vec::new(),
         omega_b: cols.omega.map(|_| Vec::new()),
         rotors: None,
+        flaps: None,
         progress: cols.progress.map(|_| Vec::new()),
         reached: cols.reached.map(|_| Vec::new()),
         return_so_far: cols.reward.map(|_| Vec::new()),

@@ -163,6 +163,10 @@ pub struct Flight {
     pub omega_b: Option<Vec<[f64; 3]>>,
     /// Rotor commands and thrusts.
     pub rotors: Option<Rotors>,
+    /// The tailsitter's flap angles `[δ_r, δ_l]` \[rad\] applied from each instant, clamped to
+    /// the model's range (vtol3d; vtol2d's flaps stay at 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub flaps: Option<Vec<[f64; 2]>>,
     /// Progress along the path \[m\].
     pub progress: Option<Vec<f64>>,
     /// Targets reached so far (start included).

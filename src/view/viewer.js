@@ -502,6 +502,26 @@ function main() {
       ctx.strokeStyle = "#333";
       ctx.lineWidth = 1;
       ctx.stroke();
+      // The flaps (vtol3d): a strip behind each half's trailing edge, turned by δ about y_B
+      // (chord direction (−cos δ, 0, −sin δ) in B); right = +y_B (δ_r), left = −y_B (δ_l).
+      const flaps = f.flaps ? f.flaps[k] : null;
+      if (flaps) {
+        const halves = [[[-0.14, 0.36], [-0.1, 0.02]], [[-0.1, -0.02], [-0.14, -0.36]]];
+        halves.forEach((edge, i) => {
+          const d = flaps[i], c = 0.06;
+          const back = [-c * Math.cos(d), 0, -c * Math.sin(d)];
+          const pts = [
+            [edge[0][0], edge[0][1], 0], [edge[1][0], edge[1][1], 0],
+            [edge[1][0] + back[0], edge[1][1], back[2]], [edge[0][0] + back[0], edge[0][1], back[2]],
+          ].map((b) => project(at(p, R, b, s)));
+          if (pts.some((q) => !q)) return;
+          ctx.beginPath();
+          pts.forEach((q, j) => (j ? ctx.lineTo(q[0], q[1]) : ctx.moveTo(q[0], q[1])));
+          ctx.closePath();
+          ctx.fillStyle = "#555";
+          ctx.fill();
+        });
+      }
     } else {
       // X-frame: arms from the centre to the hubs, the front pair (+x_B) dark.
       v.rotors_b.forEach((hub) => {
