@@ -60,8 +60,9 @@ impl PointMass {
     /// Crazyflie (quadrotor3d, office): `T_max = ‖F_B‖` of `crazyflie_model` with all four motors
     /// at the largest effective action (PWM 65535), `m` its mass, so with the corrected
     /// coefficients `a_max = 4·(a·65535² + b·65535 + c)/0.028 = 22.816 m/s²` (thrust-to-weight
-    /// 2.33); vtol2d: `T_max = 2·f_max = 2.4 N`, `m = 0.150 kg`, in the x–z plane (the wing's lift
-    /// is not covered, see docs/planning.md).
+    /// 2.33); vtol2d: `T_max = 2·f_max = 2.4 N`, `m = 0.150 kg`, in the x–z plane (where the
+    /// restriction removes the lift); vtol3d: the same in 3D, where the wing's lift is not covered
+    /// (docs/planning.md).
     pub fn for_env(cfg: &EnvConfig) -> Result<Self> {
         let (thrust, mass) = max_thrust(cfg)?;
         Self::new(thrust / mass, cfg.gravity_w(), cfg.env.is_planar())
