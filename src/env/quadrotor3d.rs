@@ -108,13 +108,7 @@ impl Vehicle for Quadrotor {
         observation::write_3d(obs, s, course, after_last);
     }
 
-    const OBS_LAYOUT: ObsLayout = ObsLayout {
-        position: 0..3,
-        target: 15..18,
-        attitude: 3..9,
-        velocity: 9..12,
-        rate: 12..15,
-    };
+    const OBS_LAYOUT: ObsLayout = ObsLayout::THREE_D;
 
     /// `m·s_m`, `J·s_J`, `D·s_D`, `arm·s_arm`, `κ·s_Q` and `d·s_Q`.
     fn scaled(&self, s: &Scales) -> Self {

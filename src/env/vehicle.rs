@@ -97,3 +97,14 @@ pub struct ObsLayout {
     /// Body-rate entries.
     pub rate: std::ops::Range<usize>,
 }
+
+impl ObsLayout {
+    /// The 21-value 3D observation's groups (quadrotor3d, office, vtol3d; docs/environments.md).
+    pub const THREE_D: ObsLayout = ObsLayout {
+        position: 0..3,
+        target: 15..18,
+        attitude: 3..9,
+        velocity: 9..12,
+        rate: 12..15,
+    };
+}

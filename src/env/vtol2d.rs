@@ -103,10 +103,9 @@ impl Vehicle for PlanarTailsitter {
     /// `m·s_m`, `J·s_J` and the propeller offset `l·s_arm` (the config refuses the other scales
     /// but thrust, which [`Vehicle::advance_actuated`] applies).
     fn scaled(&self, s: &Scales) -> Self {
-        let mut p = self.params.clone();
-        p.body = p.body.scaled(s.mass, s.inertia, 1.0);
-        p.prop_distance *= s.arm;
-        PlanarTailsitter { params: p }
+        PlanarTailsitter {
+            params: self.params.scaled(s.mass, s.inertia, s.arm),
+        }
     }
 
     /// [`PlanarTailsitter::hover_thrust`] on both rotors.

@@ -91,21 +91,14 @@ impl Vehicle for Tailsitter {
         observation::write_3d(obs, s, course, after_last);
     }
 
-    const OBS_LAYOUT: ObsLayout = ObsLayout {
-        position: 0..3,
-        target: 15..18,
-        attitude: 3..9,
-        velocity: 9..12,
-        rate: 12..15,
-    };
+    const OBS_LAYOUT: ObsLayout = ObsLayout::THREE_D;
 
     /// `m·s_m`, `J·s_J` and the propeller offset `l·s_arm` (the config refuses the rotor-torque
     /// and damping scales; thrust is applied by [`Vehicle::advance_actuated`]).
     fn scaled(&self, s: &Scales) -> Self {
-        let mut p = self.params.clone();
-        p.body = p.body.scaled(s.mass, s.inertia, 1.0);
-        p.prop_distance *= s.arm;
-        Tailsitter { params: p }
+        Tailsitter {
+            params: self.params.scaled(s.mass, s.inertia, s.arm),
+        }
     }
 
     /// Both rotors at [`VtolParams::hover_thrust`], both flaps at the trim `δ* = −b_pitch/c_pitch`

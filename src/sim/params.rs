@@ -230,6 +230,15 @@ pub struct VtolParams {
 }
 
 impl VtolParams {
+    /// The parameters with the mass, inertia and propeller offset scaled by `mass`, `inertia` and
+    /// `arm` (`m·s_m`, `J·s_J`, `l·s_arm`; the per-episode randomisation of docs/environments.md).
+    pub fn scaled(&self, mass: f64, inertia: f64, arm: f64) -> Self {
+        let mut p = self.clone();
+        p.body = p.body.scaled(mass, inertia, 1.0);
+        p.prop_distance *= arm;
+        p
+    }
+
     /// Rotor thrust that holds the weight with the nose up: `m·g/2` per rotor, clamped to
     /// [f_min, f_max] (0.73575 N for the ETH tailsitter at g = 9.81).
     pub fn hover_thrust(&self, gravity: f64) -> f64 {
