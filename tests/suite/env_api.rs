@@ -563,7 +563,7 @@ fn velocity_frame_world_reaches_the_env_observation() {
     );
     assert_eq!(both.spec().observation_names[9], "v_W.x");
     for (text, needle) in [
-        ("env = \"vtol2d\"\nvelocity_frame = \"world\"", "quadrotor envs"),
+        ("env = \"vtol2d\"\nvelocity_frame = \"world\"", "3D envs"),
         (
             "env = \"office\"\nvelocity_frame = \"inertial\"",
             "expected `body` or `world`",
@@ -612,7 +612,7 @@ fn lookahead_targets_three_reaches_the_env_observation() {
             "env = \"office\"\nlookahead_targets = 4",
             "must be 2 (the original) or 3",
         ),
-        ("env = \"vtol2d\"\nlookahead_targets = 3", "quadrotor envs"),
+        ("env = \"vtol2d\"\nlookahead_targets = 3", "3D envs"),
     ] {
         let e = EnvConfig::from_toml_str(text, "t").unwrap_err().to_string();
         assert!(e.contains("lookahead_targets") && e.contains(needle), "{e}");
