@@ -116,7 +116,11 @@ impl Entry {
             self.dir.as_str(),
             [Some(self.success), self.velocity, self.time],
         )];
-        out.extend(self.seed_runs.iter().map(|r| (r.seed, r.dir.as_str(), [Some(r.success), r.velocity, r.time])));
+        out.extend(
+            self.seed_runs
+                .iter()
+                .map(|r| (r.seed, r.dir.as_str(), [Some(r.success), r.velocity, r.time])),
+        );
         out
     }
 
@@ -129,7 +133,9 @@ impl Entry {
         let stat = |k: usize| {
             let v: Vec<f64> = runs.iter().filter_map(|r| r.2[k]).collect();
             let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
-            let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+            let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
             (mean, lo, hi, v.len())
         };
         let (s, s0, s1, _) = stat(0);
@@ -228,11 +234,26 @@ fn verify(root: &Path, index: &Index) -> Result<()> {
     for (k, e) in index.result.iter().enumerate() {
         let field = |f: &str| format!("result[{k}].{f} ({}, in {INDEX})", e.name);
         for (j, (_, dir, written)) in e.runs().into_iter().enumerate() {
-            let got = recorded(root, &Entry { dir: dir.to_string(), seed_runs: Vec::new(), ..e.clone() })?;
+            let got = recorded(
+                root,
+                &Entry {
+                    dir: dir.to_string(),
+                    seed_runs: Vec::new(),
+                    ..e.clone()
+                },
+            )?;
             for ((name, g), w) in ["success", "velocity", "time"].iter().zip(got).zip(written) {
                 if g != w {
-                    let at = if j == 0 { field(name) } else { field(&format!("seed_runs[{}].{name}", j - 1)) };
-                    return Err(Error::invalid(at, format!("{w:?}"), format!("results/{dir}/{} records {g:?}", e.source)));
+                    let at = if j == 0 {
+                        field(name)
+                    } else {
+                        field(&format!("seed_runs[{}].{name}", j - 1))
+                    };
+                    return Err(Error::invalid(
+                        at,
+                        format!("{w:?}"),
+                        format!("results/{dir}/{} records {g:?}", e.source),
+                    ));
                 }
             }
         }

@@ -401,7 +401,10 @@ impl TrainConfig {
                     "the first phase starts the run: set the run's seed at the top of the file",
                 ));
             }
-            if self.ppo.lr_schedule == crate::config::LrSchedule::LinearPerPhase && k < last && p.steps.is_none() {
+            if self.ppo.lr_schedule == crate::config::LrSchedule::LinearPerPhase
+                && k < last
+                && p.steps.is_none()
+            {
                 return Err(Error::invalid(
                     f("success"),
                     "given",
@@ -635,10 +638,20 @@ restart = true
         let e = parse(no_eval).unwrap_err().to_string();
         assert!(e.contains("eval.every") && e.contains("phase[0]"), "{e}");
         // A success rule may not read the reported test courses.
-        let e = parse(&no_eval.replace("every = 0\nvalidation_seed = 7\n", "")).unwrap_err().to_string();
-        assert!(e.contains("phase[0].success") && e.contains("eval.validation_seed"), "{e}");
-        let e = parse(&no_eval.replace("every = 0\nvalidation_seed = 7", "validation_seed = 1000003")).unwrap_err().to_string();
-        assert!(e.contains("eval.validation_seed") && e.contains("must differ"), "{e}");
+        let e = parse(&no_eval.replace("every = 0\nvalidation_seed = 7\n", ""))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("phase[0].success") && e.contains("eval.validation_seed"),
+            "{e}"
+        );
+        let e = parse(&no_eval.replace("every = 0\nvalidation_seed = 7", "validation_seed = 1000003"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("eval.validation_seed") && e.contains("must differ"),
+            "{e}"
+        );
         let e = parse("[env]\nenv = \"quadrotor3d\"\n[eval]\nenv = { r_tol = 0.0 }\n")
             .unwrap_err()
             .to_string();

@@ -767,7 +767,8 @@ impl TrainConfig {
         diff_values("", &strip(self), &strip(other), &mut out);
         for d in &mut out {
             if d == "train.total_steps" {
-                let schedule = toml::Value::try_from(self.ppo.lr_schedule).map_or(String::new(), |v| v.to_string());
+                let schedule =
+                    toml::Value::try_from(self.ppo.lr_schedule).map_or(String::new(), |v| v.to_string());
                 d.push_str(&format!(
                     " (ppo.lr_schedule = {schedule} anneals the learning rate over it, so a resume cannot \
                      change it; to train longer start a new run with train.init_from)"

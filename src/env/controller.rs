@@ -1,11 +1,11 @@
 //! Controllers that fly an environment: the interface a trained policy implements too.
 
-use crate::env::EnvKind;
 use crate::env::config::EnvConfig;
 use crate::env::environment::BoxSpace;
 use crate::env::quadrotor3d::Quadrotor;
 use crate::env::vehicle::Vehicle;
 use crate::env::vtol2d::PlanarTailsitter;
+use crate::env::EnvKind;
 use crate::error::Result;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

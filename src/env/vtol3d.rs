@@ -32,7 +32,14 @@ pub struct Tailsitter {
 impl Tailsitter {
     /// The step of [`Vehicle::advance`] from the clamped actuators `a`.
     #[inline(always)]
-    fn integrate(&self, a: &[f64; 4], s: &RigidBodyState, to: &mut RigidBodyState, dt: f64, opt: &SimpleOptions) {
+    fn integrate(
+        &self,
+        a: &[f64; 4],
+        s: &RigidBodyState,
+        to: &mut RigidBodyState,
+        dt: f64,
+        opt: &SimpleOptions,
+    ) {
         let v_in_wind = add_wind(&s.v_b, &s.r_w, &Vec3::zeros());
         let w = vtol_wrench(&v_in_wind, a, &self.params);
         *to = rigid_body_simple(&w, s, dt, &self.params.body, opt);
@@ -75,7 +82,14 @@ impl Vehicle for Tailsitter {
     }
 
     #[inline]
-    fn advance(&self, action: &[f64], s: &mut RigidBodyState, to: &mut RigidBodyState, dt: f64, opt: &SimpleOptions) {
+    fn advance(
+        &self,
+        action: &[f64],
+        s: &mut RigidBodyState,
+        to: &mut RigidBodyState,
+        dt: f64,
+        opt: &SimpleOptions,
+    ) {
         let a = clamp_actuators(&[action[0], action[1], action[2], action[3]], &self.params);
         self.integrate(&a, s, to, dt, opt);
     }
@@ -119,7 +133,14 @@ impl Vehicle for Tailsitter {
     /// The rotor forces `s_T·m_r`, `s_T·m_l` and the flap angles as they are, then as
     /// [`Vehicle::advance`].
     #[inline]
-    fn advance_actuated(&self, a: &Actuators, from: &mut RigidBodyState, to: &mut RigidBodyState, dt: f64, opt: &SimpleOptions) {
+    fn advance_actuated(
+        &self,
+        a: &Actuators,
+        from: &mut RigidBodyState,
+        to: &mut RigidBodyState,
+        dt: f64,
+        opt: &SimpleOptions,
+    ) {
         let (s, m) = (a.thrust_scale, &a.values);
         self.integrate(&[s * m[0], s * m[1], m[2], m[3]], from, to, dt, opt);
     }
@@ -142,10 +163,27 @@ mod tests {
     fn the_env_has_the_models_spaces_and_the_3d_observation() {
         let mut e = Vtol3d::new(&EnvConfig::vtol3d()).unwrap();
         let spec = e.spec();
-        assert_eq!((spec.obs_dim(), spec.action_space.low.clone()), (21, vec![0.1, 0.1, -0.87, -0.87]));
+        assert_eq!(
+            (spec.obs_dim(), spec.action_space.low.clone()),
+            (21, vec![0.1, 0.1, -0.87, -0.87])
+        );
         assert_eq!(spec.action_space.high, vec![1.2, 1.2, 0.79, 0.79]);
-        let obs = e.reset_on(&[Vec3::zeros(), Vec3::new(3.0, -2.0, 4.0), Vec3::new(6.0, 1.0, 9.0), Vec3::new(0.0, 0.0, 12.0), Vec3::new(1.0, 1.0, 15.0), Vec3::new(1.0, 1.0, 16.0)]).unwrap().to_vec();
-        assert_eq!(&obs[..9], &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0], "position, x_B up, z_B along −y");
+        let obs = e
+            .reset_on(&[
+                Vec3::zeros(),
+                Vec3::new(3.0, -2.0, 4.0),
+                Vec3::new(6.0, 1.0, 9.0),
+                Vec3::new(0.0, 0.0, 12.0),
+                Vec3::new(1.0, 1.0, 15.0),
+                Vec3::new(1.0, 1.0, 16.0),
+            ])
+            .unwrap()
+            .to_vec();
+        assert_eq!(
+            &obs[..9],
+            &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0],
+            "position, x_B up, z_B along −y"
+        );
         assert_eq!(&obs[15..18], &[3.0, -2.0, 4.0]);
         let mut a = [0.0; 4];
         e.vehicle().hover_action(9.81, &mut a);
@@ -158,7 +196,10 @@ mod tests {
         }
         let st = e.state();
         assert_eq!(steps, 5 * 120, "the time limit of 5 targets × 3 s");
-        assert_eq!((st.x_w, st.v_b, st.omega_b), (Vec3::zeros(), Vec3::zeros(), Vec3::zeros()));
+        assert_eq!(
+            (st.x_w, st.v_b, st.omega_b),
+            (Vec3::zeros(), Vec3::zeros(), Vec3::zeros())
+        );
     }
 
     /// At rest, both rotors at m·g/2 and the flaps at the trim `δ* = −b_pitch/c_pitch`: the
@@ -166,7 +207,9 @@ mod tests {
     /// between the equal rotors, and so does the propeller torque: no moment at all (docs/models.md).
     #[test]
     fn the_hover_action_is_trimmed() {
-        let t = Tailsitter { params: VtolParams::eth_vtol() };
+        let t = Tailsitter {
+            params: VtolParams::eth_vtol(),
+        };
         let mut a = [0.0; 4];
         t.hover_action(9.81, &mut a);
         let f = 0.15 * 9.81 / 2.0;
@@ -195,13 +238,19 @@ mod tests {
     /// `rigid_body_simple` says.
     #[test]
     fn forward_flight_makes_lift_on_the_wing() {
-        let t = Tailsitter { params: VtolParams::eth_vtol() };
+        let t = Tailsitter {
+            params: VtolParams::eth_vtol(),
+        };
         let r = Mat3::identity();
         let alpha: f64 = 0.08;
         let v_b = Vec3::new(12.0 * alpha.cos(), 0.0, 12.0 * alpha.sin());
         let a = [0.3, 0.3, 0.0, 0.0];
         let w = vtol_model(&v_b, &a, &t.params);
-        assert!(w.force_b.z.abs() > 0.1 * t.params.body.mass() * 9.81, "lift {:?}", w.force_b);
+        assert!(
+            w.force_b.z.abs() > 0.1 * t.params.body.mass() * 9.81,
+            "lift {:?}",
+            w.force_b
+        );
         let (mut from, mut to) = (state(r, v_b), state(r, v_b));
         t.advance(&a, &mut from, &mut to, 0.025, &SimpleOptions::default());
         assert!((to.v_b - v_b).norm() > 1e-6);
@@ -213,11 +262,18 @@ mod tests {
     /// pitches and rolls the body, which the 2D restriction hides.
     #[test]
     fn the_2d_env_is_the_3d_model_with_the_restriction() {
-        let t3 = Tailsitter { params: VtolParams::eth_vtol() };
-        let t2 = crate::env::PlanarTailsitter { params: VtolParams::eth_vtol() };
+        let t3 = Tailsitter {
+            params: VtolParams::eth_vtol(),
+        };
+        let t2 = crate::env::PlanarTailsitter {
+            params: VtolParams::eth_vtol(),
+        };
         let r = Mat3::from_row_slice(&crate::env::config::VTOL2D_ROTATION.concat());
         let opt = SimpleOptions::default();
-        for (v, a) in [(Vec3::new(2.0, -1.0, 0.0), [0.9, 0.7]), (Vec3::new(0.0, 3.0, 0.0), [0.2, 1.1])] {
+        for (v, a) in [
+            (Vec3::new(2.0, -1.0, 0.0), [0.9, 0.7]),
+            (Vec3::new(0.0, 3.0, 0.0), [0.2, 1.1]),
+        ] {
             let mut s = state(r, v);
             s.omega_b = Vec3::new(0.0, 0.0, 0.4);
             let a4 = [a[0], a[1], 0.0, 0.0];

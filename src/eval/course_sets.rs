@@ -91,7 +91,10 @@ pub fn office_like(seed: u64, per_family: usize) -> Result<Vec<Vec<Vec3>>> {
         out.push(jitter(office.clone(), &mut rng));
     }
     for _ in 0..per_family {
-        let mirrored = office.iter().map(|p| Vec3::new(p.x, 2.0 * p0.y - p.y, p.z)).collect();
+        let mirrored = office
+            .iter()
+            .map(|p| Vec3::new(p.x, 2.0 * p0.y - p.y, p.z))
+            .collect();
         out.push(jitter(mirrored, &mut rng));
     }
     for _ in 0..per_family {
@@ -122,7 +125,11 @@ pub fn to_json(courses: &[Vec<Vec3>]) -> String {
             .iter()
             .map(|p| format!("[{:?}, {:?}, {:?}]", p.x, p.y, p.z))
             .collect();
-        s.push_str(&format!(" [{}]{}\n", pts.join(", "), if k + 1 < courses.len() { "," } else { "" }));
+        s.push_str(&format!(
+            " [{}]{}\n",
+            pts.join(", "),
+            if k + 1 < courses.len() { "," } else { "" }
+        ));
     }
     s.push_str("]\n");
     s
@@ -163,14 +170,20 @@ mod tests {
         // A pure function of the seed; the splits differ.
         assert_eq!(set, office_like(VALIDATION_SEED, 20).unwrap());
         assert_ne!(set, office_like(TEST_SEED, 20).unwrap());
-        assert!(office_like(1, 0).unwrap_err().to_string().contains("--per-family"));
+        assert!(office_like(1, 0)
+            .unwrap_err()
+            .to_string()
+            .contains("--per-family"));
     }
 
     #[test]
     fn the_json_is_what_eval_reads() {
         let set = office_like(TEST_SEED, 1).unwrap();
         let back: Vec<Vec<[f64; 3]>> = serde_json::from_str(&to_json(&set)).unwrap();
-        let again: Vec<Vec<Vec3>> = back.iter().map(|c| c.iter().map(|&p| Vec3::from(p)).collect()).collect();
+        let again: Vec<Vec<Vec3>> = back
+            .iter()
+            .map(|c| c.iter().map(|&p| Vec3::from(p)).collect())
+            .collect();
         assert_eq!(again, set);
     }
 }

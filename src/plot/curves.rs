@@ -86,8 +86,15 @@ fn run_subtitle(out: &Path) -> String {
     let Some(cfg) = cfg else {
         return format!("run {name}");
     };
-    let env = cfg.get("env").and_then(|e| e.get("env")).and_then(|v| v.as_str()).unwrap_or("?");
-    let seed = cfg.get("seed").and_then(|v| v.as_integer()).map_or("?".into(), |s| s.to_string());
+    let env = cfg
+        .get("env")
+        .and_then(|e| e.get("env"))
+        .and_then(|v| v.as_str())
+        .unwrap_or("?");
+    let seed = cfg
+        .get("seed")
+        .and_then(|v| v.as_integer())
+        .map_or("?".into(), |s| s.to_string());
     let phases = cfg
         .get("curriculum")
         .and_then(|c| c.get("phase"))
@@ -143,7 +150,11 @@ pub fn render_with_phases(out: &Path, phases: &[(f64, String)]) -> Result<()> {
         .as_slice()
     };
     let step = col("step");
-    let successes: Vec<f64> = col("success_rate").iter().zip(col("episodes")).map(|(p, n)| (p * n).round()).collect();
+    let successes: Vec<f64> = col("success_rate")
+        .iter()
+        .zip(col("episodes"))
+        .map(|(p, n)| (p * n).round())
+        .collect();
     let few: Vec<(usize, String)> = successes
         .iter()
         .enumerate()
@@ -163,14 +174,22 @@ pub fn render_with_phases(out: &Path, phases: &[(f64, String)]) -> Result<()> {
     rate.y_range = Some((-0.02, 1.02));
     let mut avg_velocity = Series::new("avg velocity", pairs(step, col("avg_velocity")));
     avg_velocity.notes = few.clone();
-    let mut velocity = LineChart::new("Average velocity of successful flights", "vector steps", "m/s", vec![avg_velocity]);
+    let mut velocity = LineChart::new(
+        "Average velocity of successful flights",
+        "vector steps",
+        "m/s",
+        vec![avg_velocity],
+    );
     let mut avg_time = Series::new("average", pairs(step, col("avg_completion_time")));
     avg_time.notes = few;
     let mut time = LineChart::new(
         "Completion time of successful flights",
         "vector steps",
         "s",
-        vec![avg_time, Series::new("best", pairs(step, col("best_completion_time")))],
+        vec![
+            avg_time,
+            Series::new("best", pairs(step, col("best_completion_time"))),
+        ],
     );
     for c in [&mut velocity, &mut time] {
         c.empty_note = "no successful flight yet".into();
@@ -217,7 +236,13 @@ pub fn render_with_phases(out: &Path, phases: &[(f64, String)]) -> Result<()> {
         c.empty_note = "no PPO update yet".into();
         charts.push((file, c));
     }
-    let last = step.iter().chain(&t[0]).chain(phases.iter().map(|p| &p.0)).copied().filter(|x| x.is_finite()).fold(0.0, f64::max);
+    let last = step
+        .iter()
+        .chain(&t[0])
+        .chain(phases.iter().map(|p| &p.0))
+        .copied()
+        .filter(|x| x.is_finite())
+        .fold(0.0, f64::max);
     let subtitle = run_subtitle(out);
     for (file, mut c) in charts {
         c.subtitle = subtitle.clone();

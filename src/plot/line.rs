@@ -51,8 +51,16 @@ impl Series {
         let mut out = Vec::with_capacity(self.points.len());
         for (k, &(x, _)) in self.points.iter().enumerate() {
             let from = (k + 1).saturating_sub(window.max(1));
-            let ys: Vec<f64> = self.points[from..=k].iter().map(|p| p.1).filter(|y| y.is_finite()).collect();
-            let y = if ys.is_empty() { f64::NAN } else { ys.iter().sum::<f64>() / ys.len() as f64 };
+            let ys: Vec<f64> = self.points[from..=k]
+                .iter()
+                .map(|p| p.1)
+                .filter(|y| y.is_finite())
+                .collect();
+            let y = if ys.is_empty() {
+                f64::NAN
+            } else {
+                ys.iter().sum::<f64>() / ys.len() as f64
+            };
             out.push((x, y));
         }
         Series::new(name, out)
@@ -339,7 +347,10 @@ impl LineChart {
 fn flush(seg: &mut Vec<String>, s: &mut String, color: &str, width: f64, opacity: f64) {
     if seg.len() == 1 {
         let (x, y) = seg[0].split_once(',').expect("x,y");
-        let _ = writeln!(s, r#"<circle cx="{x}" cy="{y}" r="2.5" fill="{color}" fill-opacity="{opacity}"/>"#);
+        let _ = writeln!(
+            s,
+            r#"<circle cx="{x}" cy="{y}" r="2.5" fill="{color}" fill-opacity="{opacity}"/>"#
+        );
     } else if seg.len() > 1 {
         let _ = writeln!(
             s,

@@ -126,9 +126,17 @@ impl Rotors {
             // The two rotor thrusts (vtol3d's flap angles follow them in its actions).
             thrust: actions
                 .iter()
-                .map(|a| a.iter().take(2).map(|&f| f.clamp(params.f_min, params.f_max)).collect())
+                .map(|a| {
+                    a.iter()
+                        .take(2)
+                        .map(|&f| f.clamp(params.f_min, params.f_max))
+                        .collect()
+                })
                 .collect(),
-            command: actions.iter().map(|a| a.iter().take(2).copied().collect()).collect(),
+            command: actions
+                .iter()
+                .map(|a| a.iter().take(2).copied().collect())
+                .collect(),
         }
     }
 }

@@ -82,7 +82,9 @@ fn assert_differs_only_in_the_keys_it_sets(path: &Path, base_dir: &Path) {
         base.display(),
         base_dir.display()
     );
-    let set: Vec<String> = crate::toml_leaves(&toml::Value::Table(written)).into_keys().collect();
+    let set: Vec<String> = crate::toml_leaves(&toml::Value::Table(written))
+        .into_keys()
+        .collect();
     assert!(!set.is_empty(), "{name} changes nothing");
     let (recipe, experiment) = (leaves(&load(&base)), leaves(&load(path)));
     let keys: std::collections::BTreeSet<&String> = recipe.keys().chain(experiment.keys()).collect();
@@ -96,7 +98,11 @@ fn assert_differs_only_in_the_keys_it_sets(path: &Path, base_dir: &Path) {
         }
     }
     for w in &set {
-        assert_ne!(recipe.get(w), experiment.get(w), "{name}: `{w}` is set to the base's own value");
+        assert_ne!(
+            recipe.get(w),
+            experiment.get(w),
+            "{name}: `{w}` is set to the base's own value"
+        );
     }
 }
 
@@ -116,7 +122,11 @@ fn paper_variants_differ_from_the_faithful_config_only_in_their_keys() {
     assert!(variants.len() >= 5, "{variants:?}");
     for path in variants {
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(text.contains(r#"extends = "../quadrotor3d_slow.toml""#), "{}", path.display());
+        assert!(
+            text.contains(r#"extends = "../quadrotor3d_slow.toml""#),
+            "{}",
+            path.display()
+        );
         assert_differs_only_in_the_keys_it_sets(&path, &configs_dir().join("paper"));
     }
 }

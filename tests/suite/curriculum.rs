@@ -316,7 +316,10 @@ fn a_curriculum_equals_its_configs_run_one_after_the_other_and_resumes_exactly_i
 /// logσ.
 #[test]
 fn a_phase_noise_cut_equals_a_warm_start_with_init_log_std() {
-    let toy = TOY.replace("obs_norm = true", "obs_norm = true\nlog_std = \"state_independent\"");
+    let toy = TOY.replace(
+        "obs_norm = true",
+        "obs_norm = true\nlog_std = \"state_independent\"",
+    );
     let a = dir("cut-A");
     train(&parse(&toy), &opts(&a), &mut Silent).unwrap();
     let b = dir("cut-B");
@@ -353,22 +356,39 @@ seed = 9
         .map(|r| shifted(r, 300, 2400, None, ("1", "b")))
         .collect();
     let step = |r: &Vec<String>| r[0].parse::<u64>().unwrap();
-    let got: Vec<Vec<String>> = rows(&c, "eval.csv").into_iter().filter(|r| step(r) > 300).collect();
+    let got: Vec<Vec<String>> = rows(&c, "eval.csv")
+        .into_iter()
+        .filter(|r| step(r) > 300)
+        .collect();
     assert_eq!((got.len(), &got), (2, &expect));
     // Without the cut phase b flies otherwise: the key is what made the rows equal.
     let d = dir("cut-D");
     let mut plain = parse(&two(""));
     plain.train.total_steps = 500;
     train(&plain, &opts(&d), &mut Silent).unwrap();
-    let other: Vec<Vec<String>> = rows(&d, "eval.csv").into_iter().filter(|r| step(r) > 300).collect();
+    let other: Vec<Vec<String>> = rows(&d, "eval.csv")
+        .into_iter()
+        .filter(|r| step(r) > 300)
+        .collect();
     assert_ne!(other, expect);
 
-    let refused = |text: &str| TrainConfig::from_toml_str(text, Path::new("t.toml")).unwrap_err().to_string();
+    let refused = |text: &str| {
+        TrainConfig::from_toml_str(text, Path::new("t.toml"))
+            .unwrap_err()
+            .to_string()
+    };
     let first = toy.clone() + "[[curriculum.phase]]\nname = \"a\"\ninit_log_std = -3.0\n";
-    assert!(refused(&first).contains("curriculum.phase[0].init_log_std"), "{}", refused(&first));
+    assert!(
+        refused(&first).contains("curriculum.phase[0].init_log_std"),
+        "{}",
+        refused(&first)
+    );
     let dependent = two("init_log_std = -3.0").replace("log_std = \"state_independent\"\n", "");
     let e = refused(&dependent);
-    assert!(e.contains("curriculum.phase[1].init_log_std") && e.contains("state_independent"), "{e}");
+    assert!(
+        e.contains("curriculum.phase[1].init_log_std") && e.contains("state_independent"),
+        "{e}"
+    );
     let e = refused(&two("init_log_std = 3.0"));
     assert!(e.contains("must be in [-20, 2]"), "{e}");
 }
@@ -382,11 +402,25 @@ fn a_per_phase_schedule_anneals_each_phase_over_its_own_steps() {
     cfg.ppo.lr_schedule = flyonic::config::LrSchedule::LinearPerPhase;
     assert_eq!(
         [0, 299, 300, 499, 500, 799, 900].map(|t| cfg.phase_window(t)),
-        [(0, 300), (0, 300), (300, 500), (300, 500), (500, 800), (500, 800), (500, 800)]
+        [
+            (0, 300),
+            (0, 300),
+            (300, 500),
+            (300, 500),
+            (500, 800),
+            (500, 800),
+            (500, 800)
+        ]
     );
     let d = dir("per-phase");
     train(&cfg, &opts(&d), &mut Silent).unwrap();
-    let header: Vec<String> = read(&d, "train.csv").lines().next().unwrap().split(',').map(String::from).collect();
+    let header: Vec<String> = read(&d, "train.csv")
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .map(String::from)
+        .collect();
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
     let (lr, step) = (col("lr"), col("step"));
     let mut seen = 0;
@@ -400,7 +434,10 @@ fn a_per_phase_schedule_anneals_each_phase_over_its_own_steps() {
         // The update runs at the row's step, after t − 1 steps of the learner's count.
         let expect = eta * (1.0 - ((t - 1) as f64 - t0) / (t1 - t0));
         let got: f64 = r[lr].parse().unwrap();
-        assert!((got - expect).abs() < 1e-12 * eta, "step {t}: lr {got}, expected {expect}");
+        assert!(
+            (got - expect).abs() < 1e-12 * eta,
+            "step {t}: lr {got}, expected {expect}"
+        );
         seen += 1;
     }
     assert!(seen >= 8, "{seen} updates");
@@ -411,13 +448,19 @@ fn a_per_phase_schedule_anneals_each_phase_over_its_own_steps() {
         ..Default::default()
     });
     stretched.validate().unwrap();
-    assert_eq!([10, 300].map(|t| stretched.phase_window(t)), [(0, 1000), (300, 500)]);
+    assert_eq!(
+        [10, 300].map(|t| stretched.phase_window(t)),
+        [(0, 1000), (300, 500)]
+    );
     let mut bad = cfg.clone();
     bad.curriculum.as_mut().unwrap().phase[1].steps = None;
     bad.curriculum.as_mut().unwrap().phase[1].success = Some(0.5);
     bad.eval.validation_seed = Some(8);
     let e = bad.validate().unwrap_err().to_string();
-    assert!(e.contains("curriculum.phase[1]") && e.contains("linear_per_phase"), "{e}");
+    assert!(
+        e.contains("curriculum.phase[1]") && e.contains("linear_per_phase"),
+        "{e}"
+    );
 }
 
 #[test]

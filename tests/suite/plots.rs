@@ -173,17 +173,29 @@ fn run_plots_from_csv_files() {
         "train_explained_variance.svg",
     ] {
         let s = read(f);
-        assert_eq!(s.matches("<polyline").count(), 2, "{f}: the raw line of three points and its trailing mean");
-        assert!(s.contains(r#"stroke-opacity="0.35""#), "{f}: the raw line is faint");
+        assert_eq!(
+            s.matches("<polyline").count(),
+            2,
+            "{f}: the raw line of three points and its trailing mean"
+        );
+        assert!(
+            s.contains(r#"stroke-opacity="0.35""#),
+            "{f}: the raw line is faint"
+        );
         assert!(texts(&s, "note").is_empty(), "{f}");
         assert_distinct(&texts(&s, "xtick"));
         assert_eq!(legend(&s)[1], "mean of the last 20 updates", "{f}");
         // Every chart of the run names it and spans the same steps.
         assert!(texts(&s, "subtitle")[0].starts_with("run "), "{f}");
-        assert_eq!(texts(&s, "xtick"), texts(&rate, "xtick"), "{f}: the x range of the evaluation charts");
+        assert_eq!(
+            texts(&s, "xtick"),
+            texts(&rate, "xtick"),
+            "{f}: the x range of the evaluation charts"
+        );
     }
     // The trailing mean of the returns −1.5, −2.5, −3.5: −1.5, −2, −2.5 (hand derivation).
-    let smooth = flyonic::plot::line::Series::new("r", vec![(64.0, -1.5), (128.0, -2.5), (192.0, -3.5)]).trailing_mean("m", 20);
+    let smooth = flyonic::plot::line::Series::new("r", vec![(64.0, -1.5), (128.0, -2.5), (192.0, -3.5)])
+        .trailing_mean("m", 20);
     assert_eq!(smooth.points, [(64.0, -1.5), (128.0, -2.0), (192.0, -2.5)]);
     // Two evaluations: the band is a polygon over both (4 corners).
     std::fs::write(
@@ -349,7 +361,10 @@ fn vtol3d_flights_show_how_the_wing_carries_them() {
     assert!(files.iter().any(|f| f.ends_with("wing.svg")));
     let t2 = office_hover(5);
     let files = write_flight_files(&t2, &tmp("no-wing")).unwrap();
-    assert!(!files.iter().any(|f| f.ends_with("wing.svg")), "only vtol3d flights");
+    assert!(
+        !files.iter().any(|f| f.ends_with("wing.svg")),
+        "only vtol3d flights"
+    );
     // A random flight: the chart's lift series is the model's lift of each state.
     let mut random = RandomController::new(env.spec().effective_action_space.clone(), 5);
     let t = fly(env.as_mut(), &mut random, &mut env_rng(5, 0), 5, 30).unwrap();

@@ -358,7 +358,10 @@ impl EnvConfig {
             return Err(Error::invalid(
                 "coefficients",
                 patch["coefficients"].to_string(),
-                format!("selects the Crazyflie set; {} flies the ETH tailsitter (remove the key)", kind.name()),
+                format!(
+                    "selects the Crazyflie set; {} flies the ETH tailsitter (remove the key)",
+                    kind.name()
+                ),
             ));
         }
         let base = Self::default_for(kind);
@@ -662,7 +665,12 @@ mod tests {
 
     #[test]
     fn defaults_validate() {
-        for kind in [EnvKind::Quadrotor3d, EnvKind::Vtol2d, EnvKind::Office, EnvKind::Vtol3d] {
+        for kind in [
+            EnvKind::Quadrotor3d,
+            EnvKind::Vtol2d,
+            EnvKind::Office,
+            EnvKind::Vtol3d,
+        ] {
             EnvConfig::default_for(kind).validate().unwrap();
         }
         // Office: N = 9 ⇒ time limit 27 s (docs/environments.md, Termination).
@@ -672,7 +680,12 @@ mod tests {
 
     #[test]
     fn toml_round_trip_of_every_default() {
-        for kind in [EnvKind::Quadrotor3d, EnvKind::Vtol2d, EnvKind::Office, EnvKind::Vtol3d] {
+        for kind in [
+            EnvKind::Quadrotor3d,
+            EnvKind::Vtol2d,
+            EnvKind::Office,
+            EnvKind::Vtol3d,
+        ] {
             let cfg = EnvConfig::default_for(kind);
             let text = cfg.to_toml_string().unwrap();
             assert_eq!(EnvConfig::from_toml_str(&text, "t").unwrap(), cfg, "{kind:?}");

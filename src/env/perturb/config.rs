@@ -313,7 +313,11 @@ impl Randomize {
                     _ => None,
                 };
                 if let Some(why) = why {
-                    return Err(Error::invalid(field, "given", format!("not for {}: {why}", kind.name())));
+                    return Err(Error::invalid(
+                        field,
+                        "given",
+                        format!("not for {}: {why}", kind.name()),
+                    ));
                 }
             }
             let zero_allowed = matches!(*name, "rotor_torque" | "rotation_damping" | "gravity");
@@ -435,14 +439,20 @@ impl Motor {
                 return Err(Error::invalid(
                     "motor.acts_on",
                     "\"pwm\"",
-                    format!("{}'s actions are rotor thrusts (no PWM): use \"thrust\"", kind.name()),
+                    format!(
+                        "{}'s actions are rotor thrusts (no PWM): use \"thrust\"",
+                        kind.name()
+                    ),
                 ));
             }
             if self.time_constant.is_none() {
                 return Err(Error::invalid(
                     "motor.time_constant",
                     "missing",
-                    format!("{} needs it: the default is the Crazyflie's, not the ETH tailsitter's motors", kind.name()),
+                    format!(
+                        "{} needs it: the default is the Crazyflie's, not the ETH tailsitter's motors",
+                        kind.name()
+                    ),
                 ));
             }
         }

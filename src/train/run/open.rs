@@ -100,7 +100,11 @@ pub(super) fn init_from(
             observer.on_message(&note);
         }
     }
-    if let Some(v) = cfg.train.init_log_std.filter(|&v| learner.net.set_log_std(v as f32)) {
+    if let Some(v) = cfg
+        .train
+        .init_log_std
+        .filter(|&v| learner.net.set_log_std(v as f32))
+    {
         observer.on_message(&format!("logσ of every action set to {v} (train.init_log_std)"));
     }
     match (ck.obs_norm()?, cfg.policy.obs_norm) {

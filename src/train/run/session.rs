@@ -181,7 +181,9 @@ impl Run<'_> {
     pub(super) fn evaluate(&mut self) -> Result<bool> {
         let cfg = &self.cfg;
         let seed = cfg.eval.validation_seed.unwrap_or(cfg.eval.seed);
-        let mut inner = self.eval_choice.make_vec_env(cfg.ppo.num_envs, seed, cfg.threads)?;
+        let mut inner = self
+            .eval_choice
+            .make_vec_env(cfg.ppo.num_envs, seed, cfg.threads)?;
         let mut env = StopOnRequest {
             env: inner.as_mut(),
             stop: self.stop.as_deref(),
@@ -288,7 +290,9 @@ impl Run<'_> {
         } else {
             carry_episodes(self.env.as_ref(), env.as_mut(), k)?;
         }
-        let noise_cut = phase.init_log_std.filter(|&v| self.learner.net.set_log_std(v as f32));
+        let noise_cut = phase
+            .init_log_std
+            .filter(|&v| self.learner.net.set_log_std(v as f32));
         self.eval_choice = next.eval_env.clone();
         self.learner.cfg = pc;
         self.choice = choice;
