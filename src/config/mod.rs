@@ -60,9 +60,10 @@ pub const DEFAULT_CONFIG_TOML: &str = include_str!(concat!(
 /// What `flyonic train` prints when it runs the built-in default: the recipe and when it is
 /// expected to fly (measured, docs/training.md "The quick default").
 pub const BUILTIN_NOTE: &str = "built-in quick recipe (configs/recipes/quickstart.toml): the 3D quadrotor, \
-slow phase, evaluated on the 200 test courses every 10 k vector steps (640 k transitions, a few \
-seconds). Expected: ≥ 90 % success after 60–80 k vector steps (3.8–5.1 M transitions, 21–31 \
-CPU-seconds for seeds 1–5; about as many seconds on an idle core). The run goes on to 1.5 M vector steps: Ctrl-C \
+slow phase, evaluated on 200 validation courses every 10 k vector steps (640 k transitions, a few \
+seconds; `flyonic eval` reports 200 other, test courses). Expected: ≥ 90 % success after 60–80 k \
+vector steps (3.8–5.1 M transitions, 21–31 CPU-seconds for seeds 1–5; about as many seconds on an \
+idle core), long before the bar's ETA, which counts the whole 1.5 M-step schedule: Ctrl-C \
 whenever it flies well enough (a checkpoint is written). The faithful paper setup: flyonic train \
 configs/paper/quadrotor3d_slow.toml";
 
