@@ -108,6 +108,9 @@ const TOP: f64 = 40.0;
 const BOTTOM: f64 = 56.0;
 /// Line colours, one per series in order.
 pub const COLORS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"];
+/// Line styles (SVG `stroke-dasharray`), one per series in order beside its colour, so that
+/// overlapping curves stay apart in grey print too: solid, dashed, dotted, dash-dot.
+pub const DASHES: [&str; 4] = ["", "7 3", "2 3", "8 3 2 3"];
 
 /// `(lo, hi)` of the finite values of `v`, or `None`.
 fn extent(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
@@ -284,15 +287,16 @@ impl LineChart {
                 ));
             }
             let (width, opacity) = if ser.faint { (1.0, 0.35) } else { (1.5, 1.0) };
+            let dash = DASHES[k % DASHES.len()];
             let mut seg: Vec<String> = Vec::new();
             for &(x, y) in &ser.points {
                 if x.is_finite() && y.is_finite() {
                     seg.push(format!("{:.1},{:.1}", sx(x), sy(y)));
                 } else {
-                    flush(&mut seg, &mut s, color, width, opacity);
+                    flush(&mut seg, &mut s, color, width, opacity, dash);
                 }
             }
-            flush(&mut seg, &mut s, color, width, opacity);
+            flush(&mut seg, &mut s, color, width, opacity, dash);
             for (i, text) in &ser.notes {
                 if let Some(&(x, y)) = ser.points.get(*i).filter(|p| p.0.is_finite() && p.1.is_finite()) {
                     let _ = writeln!(
@@ -306,7 +310,7 @@ impl LineChart {
             }
             legend.push((
                 format!(
-                    r#"<line x1="0" y1="0" x2="20" y2="0" stroke="{color}" stroke-width="2" stroke-opacity="{opacity}"/>"#
+                    r#"<line x1="0" y1="0" x2="20" y2="0" stroke="{color}" stroke-width="2" stroke-opacity="{opacity}" stroke-dasharray="{dash}"/>"#
                 ),
                 ser.name.clone(),
             ));
@@ -344,7 +348,7 @@ impl LineChart {
 }
 
 /// Draw the points of one segment: a dot for a single point, else a polyline.
-fn flush(seg: &mut Vec<String>, s: &mut String, color: &str, width: f64, opacity: f64) {
+fn flush(seg: &mut Vec<String>, s: &mut String, color: &str, width: f64, opacity: f64, dash: &str) {
     if seg.len() == 1 {
         let (x, y) = seg[0].split_once(',').expect("x,y");
         let _ = writeln!(
@@ -354,7 +358,7 @@ fn flush(seg: &mut Vec<String>, s: &mut String, color: &str, width: f64, opacity
     } else if seg.len() > 1 {
         let _ = writeln!(
             s,
-            r#"<polyline fill="none" stroke="{color}" stroke-width="{width}" stroke-opacity="{opacity}" points="{}"/>"#,
+            r#"<polyline fill="none" stroke="{color}" stroke-width="{width}" stroke-opacity="{opacity}" stroke-dasharray="{dash}" points="{}"/>"#,
             seg.join(" ")
         );
     }

@@ -182,6 +182,10 @@ fn run_plots_from_csv_files() {
             s.contains(r#"stroke-opacity="0.35""#),
             "{f}: the raw line is faint"
         );
+        assert!(
+            s.contains(r#"stroke-dasharray="7 3""#),
+            "{f}: the second line is dashed"
+        );
         assert!(texts(&s, "note").is_empty(), "{f}");
         assert_distinct(&texts(&s, "xtick"));
         assert_eq!(legend(&s)[1], "mean of the last 20 updates", "{f}");
