@@ -42,7 +42,7 @@ pub struct EvalArgs {
         conflicts_with = "deterministic"
     )]
     controller: Option<String>,
-    /// Evaluate on another environment: a kind (quadrotor3d, vtol2d, office, point_mass: its
+    /// Evaluate on another environment: a kind (quadrotor3d, vtol2d, office, vtol3d, point_mass: its
     /// faithful env with the trained phase and observation layout (final_lookahead,
     /// lookahead_targets, velocity_frame) kept, or the run's evaluation env itself when that is of this kind) or an env
     /// TOML file. Default: the run's evaluation env (`[eval] env`, else the training
