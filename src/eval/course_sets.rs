@@ -51,19 +51,7 @@ impl Split {
             Split::Test => TEST_SEED,
         }
     }
-
-    /// Parse `validation` or `test`.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "validation" => Ok(Split::Validation),
-            "test" => Ok(Split::Test),
-            _ => Err(Error::invalid("--split", s, "validation or test")),
-        }
-    }
 }
-
-/// The four families of the module docs, in order.
-pub const FAMILIES: [&str; 4] = ["jittered", "mirrored", "rotated", "random"];
 
 /// `4·per_family` office-like courses drawn from `seed` (module docs); `per_family` in 1..=10 000.
 pub fn office_like(seed: u64, per_family: usize) -> Result<Vec<Vec<Vec3>>> {

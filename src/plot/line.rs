@@ -51,17 +51,11 @@ impl Series {
         let mut out = Vec::with_capacity(self.points.len());
         for (k, &(x, _)) in self.points.iter().enumerate() {
             let from = (k + 1).saturating_sub(window.max(1));
-            let ys: Vec<f64> = self.points[from..=k]
+            let (sum, n) = self.points[from..=k]
                 .iter()
-                .map(|p| p.1)
-                .filter(|y| y.is_finite())
-                .collect();
-            let y = if ys.is_empty() {
-                f64::NAN
-            } else {
-                ys.iter().sum::<f64>() / ys.len() as f64
-            };
-            out.push((x, y));
+                .filter(|p| p.1.is_finite())
+                .fold((0.0, 0usize), |(s, n), p| (s + p.1, n + 1));
+            out.push((x, if n == 0 { f64::NAN } else { sum / n as f64 }));
         }
         Series::new(name, out)
     }
