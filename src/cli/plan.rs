@@ -195,6 +195,7 @@ fn as_trajectory(cfg: &EnvConfig, points: &[Vec3], p: &Plan, seed: u64) -> flyon
         episode_return: 0.0,
         success: true,
         completion_time: Some(p.time),
+        wing: cfg.wing,
     })
 }
 

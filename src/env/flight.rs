@@ -6,6 +6,7 @@ use crate::env::environment::Environment;
 use crate::env::kind::EnvKind;
 use crate::env::termination::EndReason;
 use crate::error::{Error, Result};
+use crate::sim::model::WingTerms;
 use crate::Vec3;
 use rand::RngCore;
 use serde::Serialize;
@@ -73,6 +74,9 @@ pub struct Trajectory {
     pub success: bool,
     /// t at success \[s\].
     pub completion_time: Option<f64>,
+    /// The terms added to the tailsitter's model in the env flown (`vtol3d`'s `wing`), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wing: Option<WingTerms>,
 }
 
 fn arr(v: &Vec3) -> [f64; 3] {
@@ -144,6 +148,7 @@ pub fn fly(
         episode_return: info.episode_return,
         success: info.completion_time.is_some(),
         completion_time: info.completion_time,
+        wing: cfg.wing,
     })
 }
 

@@ -7,7 +7,8 @@
 //! the 3D quadrotor's (21 entries: position, the body axes x_B (the nose) and z_B (the wing's lift
 //! axis), v_B, ω_B, the two target vectors); reward and termination are the 2D env's with the
 //! body-rate penalty `‖ω_B‖` of the 3D env; the episode ends below z = −5 m, the fall penalty is
-//! paid below z = −2 m, as in vtol2d.
+//! paid below z = −2 m, as in vtol2d. The env key `wing` adds a side force and a stall to the
+//! model ([`WingTerms`]; none by default).
 use crate::env::config::{EnvConfig, NextNextAfterLast};
 use crate::env::course::Course;
 use crate::env::environment::BoxSpace;
@@ -18,7 +19,7 @@ use crate::env::vehicle::{Actuators, ObsLayout, Vehicle};
 use crate::env::waypoint_env::{expect_kind, WaypointEnv};
 use crate::error::Result;
 use crate::sim::integrate::{rigid_body_simple, RigidBodyState, SimpleOptions};
-use crate::sim::model::{add_wind, clamp_actuators, vtol_wrench};
+use crate::sim::model::{add_wind, clamp_actuators, vtol_wrench_with, WingTerms};
 use crate::sim::params::VtolParams;
 use crate::Vec3;
 
@@ -27,6 +28,8 @@ use crate::Vec3;
 pub struct Tailsitter {
     /// `eth_vtol_param`.
     pub params: VtolParams,
+    /// The terms added to the model (env key `wing`; none by default).
+    pub wing: WingTerms,
 }
 
 impl Tailsitter {
@@ -41,7 +44,7 @@ impl Tailsitter {
         opt: &SimpleOptions,
     ) {
         let v_in_wind = add_wind(&s.v_b, &s.r_w, &Vec3::zeros());
-        let w = vtol_wrench(&v_in_wind, a, &self.params);
+        let w = vtol_wrench_with(&v_in_wind, a, &self.params, &self.wing);
         *to = rigid_body_simple(&w, s, dt, &self.params.body, opt);
     }
 }
@@ -67,6 +70,7 @@ impl Vehicle for Tailsitter {
         expect_kind(cfg, &[EnvKind::Vtol3d], "Vtol3d")?;
         Ok(Tailsitter {
             params: VtolParams::eth_vtol(),
+            wing: cfg.wing.unwrap_or_default(),
         })
     }
 
@@ -112,6 +116,7 @@ impl Vehicle for Tailsitter {
     fn scaled(&self, s: &Scales) -> Self {
         Tailsitter {
             params: self.params.scaled(s.mass, s.inertia, s.arm),
+            wing: self.wing,
         }
     }
 
@@ -209,6 +214,7 @@ mod tests {
     fn the_hover_action_is_trimmed() {
         let t = Tailsitter {
             params: VtolParams::eth_vtol(),
+            wing: WingTerms::default(),
         };
         let mut a = [0.0; 4];
         t.hover_action(9.81, &mut a);
@@ -240,6 +246,7 @@ mod tests {
     fn forward_flight_makes_lift_on_the_wing() {
         let t = Tailsitter {
             params: VtolParams::eth_vtol(),
+            wing: WingTerms::default(),
         };
         let r = Mat3::identity();
         let alpha: f64 = 0.08;
@@ -264,6 +271,7 @@ mod tests {
     fn the_2d_env_is_the_3d_model_with_the_restriction() {
         let t3 = Tailsitter {
             params: VtolParams::eth_vtol(),
+            wing: WingTerms::default(),
         };
         let t2 = crate::env::PlanarTailsitter {
             params: VtolParams::eth_vtol(),
@@ -288,5 +296,49 @@ mod tests {
             t3.advance(&a4, &mut f3, &mut to3, 0.025, &opt);
             assert_ne!(to3, to2, "out of the plane the 3D step differs");
         }
+    }
+
+    /// `[wing]` from a config reaches the vehicle, and each term changes only its own entry of
+    /// the wrench: the side force `F_y = −k_Y v_y |v_y|` (here −0.025·3·3 = −0.225 N), the stall
+    /// the lift `F_z` by its factor `1 − (1 − p)σ(α)` (at α = 40°, well past α₀ = 15°: ½); drag,
+    /// thrust and every moment stay the model's.
+    #[test]
+    fn the_wing_terms_change_only_the_side_force_and_the_lift() {
+        let cfg = EnvConfig::from_toml_str(
+            "env = \"vtol3d\"\n[wing]\nside_force = 0.025\nstall = { angle = 0.26 }\n",
+            "t",
+        )
+        .unwrap();
+        let e = Vtol3d::new(&cfg).unwrap();
+        let t = e.vehicle();
+        assert_eq!(t.wing.side_force, 0.025);
+        let stall = t.wing.stall.unwrap();
+        assert_eq!((stall.angle, stall.sharpness, stall.post_stall), (0.26, 50.0, 0.5));
+        let alpha = 40f64.to_radians();
+        let v_b = Vec3::new(8.0 * alpha.cos(), 3.0, 8.0 * alpha.sin());
+        let a = [0.6, 0.5, 0.1, -0.2];
+        let model = vtol_model(&v_b, &a, &t.params);
+        let with = vtol_wrench_with(&v_b, &a, &t.params, &t.wing);
+        assert_eq!(with.torque_b, model.torque_b);
+        assert_eq!((with.force_b.x, model.force_b.y), (model.force_b.x, 0.0));
+        assert!((with.force_b.y + 0.225).abs() < 1e-15, "{with:?}");
+        assert!((with.force_b.z - 0.5 * model.force_b.z).abs() < 1e-9 * model.force_b.z.abs());
+        // No term on: the faithful wrench bit for bit, and a config without `[wing]` has none.
+        assert_eq!(vtol_wrench_with(&v_b, &a, &t.params, &WingTerms::default()), model);
+        assert_eq!(Vtol3d::new(&EnvConfig::vtol3d()).unwrap().vehicle().wing, WingTerms::default());
+    }
+
+    /// `[wing]` belongs to vtol3d: the other envs refuse it, naming the key.
+    #[test]
+    fn only_vtol3d_takes_wing_terms() {
+        for env in ["vtol2d", "quadrotor3d", "office"] {
+            let text = format!("env = \"{env}\"\n[wing]\nside_force = 0.01\n");
+            let e = EnvConfig::from_toml_str(&text, "t").unwrap_err().to_string();
+            assert!(e.contains("wing") && e.contains(env), "{e}");
+        }
+        let e = EnvConfig::from_toml_str("env = \"vtol3d\"\n[wing]\nside_force = 2.0\n", "t")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("wing.side_force") && e.contains("[0, 1]"), "{e}");
     }
 }

@@ -540,10 +540,13 @@ pub fn attitude_svg(traj: &Trajectory) -> String {
 /// lift / weight = f_lift / (m·g),  f_lift = (kl1 sin α cos²α + kl2 sin³α)·ν² + kl3·f̄
 /// ```
 ///
+/// (the polynomial times the stall factor where the flown env's `wing` has a stall).
+///
 /// The title gives the share of the flight's time with lift above half the weight ("wing-borne").
 pub fn wing_svg(traj: &Trajectory) -> String {
-    use crate::sim::model::{aerodynamic_force_model, Airflow};
+    use crate::sim::model::{aerodynamic_force_with, Airflow};
     let p = crate::sim::params::VtolParams::eth_vtol();
+    let terms = traj.wing.unwrap_or_default();
     let weight = p.body.mass() * 9.81;
     let n = traj.points.len();
     let mut alpha = Vec::with_capacity(n);
@@ -556,7 +559,7 @@ pub fn wing_svg(traj: &Trajectory) -> String {
         let flow = Airflow::from_velocity(&v);
         let a = traj.points.get(k + 1).map_or(&pt.action, |q| &q.action);
         let a4 = [0, 1, 2, 3].map(|i| a.get(i).copied().unwrap_or(0.0));
-        let l = -aerodynamic_force_model(&a4, &flow, &p).z / weight;
+        let l = -aerodynamic_force_with(&v, &a4, &flow, &p, &terms).z / weight;
         borne += usize::from(l > 0.5);
         alpha.push((pt.t, flow.angle_of_attack.to_degrees()));
         airspeed.push((pt.t, flow.airspeed));

@@ -28,6 +28,10 @@
 //!
 //! [initial]
 //! position = [0.0, 0.0, 0.0]   # or "first_waypoint"
+//!
+//! [wing]                       # vtol3d only, off by default: terms the tailsitter's model lacks
+//! side_force = 0.025           # k_Y [N·s²/m²]: F_y = −k_Y·v_y·|v_y|
+//! stall = { angle = 0.26 }     # the lift polynomial past α₀ blended to post_stall = 0.5 of itself
 //! ```
 
 mod course;
@@ -40,6 +44,7 @@ pub use crate::env::reward::{Phase, PhaseParams};
 use crate::error::{Error, Result};
 use crate::io::number_text::num;
 use crate::sim::integrate::{RotationCoefficients, GRAVITY_W};
+use crate::sim::model::WingTerms;
 use crate::sim::params::Coefficients;
 use crate::sim::path::{office_track, OFFICE_TARGETS};
 use crate::Vec3;
@@ -210,6 +215,10 @@ pub struct EnvConfig {
     /// the fixed course. Needs fixed waypoints and none of `randomize`, `noise`, `motor`, `delay`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_starts: Option<ReferenceStarts>,
+    /// The side force and the stall added to the tailsitter's model, `vtol3d` only, off by default
+    /// (`None`, the model as it is; docs/models.md, "Side force and stall").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wing: Option<WingTerms>,
 }
 
 impl EnvConfig {
@@ -249,6 +258,7 @@ impl EnvConfig {
             motor: None,
             delay: None,
             reference_starts: None,
+            wing: None,
         }
     }
 
@@ -503,6 +513,19 @@ impl EnvConfig {
             self.noise.as_ref(),
             self.motor.as_ref(),
         )?;
+        if let Some(w) = &self.wing {
+            if self.env != EnvKind::Vtol3d {
+                return Err(Error::invalid(
+                    "wing",
+                    "set",
+                    format!(
+                        "the side force and the stall are terms of vtol3d's wing; {} has none",
+                        self.env.name()
+                    ),
+                ));
+            }
+            w.validate()?;
+        }
         if let Some(rs) = &self.reference_starts {
             rs.validate("reference_starts")?;
             if !matches!(self.waypoints.resolve()?, WaypointSource::Fixed(_)) {

@@ -4,7 +4,7 @@
 //! The body frame is FRD with `x_B` the thrust direction. [Quirk, kept] The angle of attack,
 //! airspeed and flap airspeeds use `v_B[3]` (z_B), not `v_B[2]`.
 
-use crate::sim::model::Wrench;
+use crate::sim::model::{WingTerms, Wrench};
 use crate::sim::params::VtolParams;
 use crate::Vec3;
 
@@ -73,10 +73,16 @@ pub fn propeller_torque_model(a: &[f64; 4], p: &VtolParams) -> Vec3 {
 /// `f_lift = (kl1 sin α cos²α + kl2 sin³α) ν² + kl3 f_avg`,
 /// `f_drag = (kd1 sin²α cos α + kd2 cos α) ν² + kd3 f_avg`, returns `[−f_drag, 0, −f_lift]`.
 pub fn aerodynamic_force_model(a: &[f64; 4], flow: &Airflow, p: &VtolParams) -> Vec3 {
+    aerodynamic_force(a, flow, p, 1.0)
+}
+
+/// [`aerodynamic_force_model`] with the lift polynomial times `stall` (1 leaves it as it is, bit
+/// for bit).
+fn aerodynamic_force(a: &[f64; 4], flow: &Airflow, p: &VtolParams, stall: f64) -> Vec3 {
     let avg = (a[1] + a[0]) / 2.0;
     let (s, c) = (flow.angle_of_attack.sin(), flow.angle_of_attack.cos());
     let nu2 = flow.airspeed.powi(2);
-    let lift = (p.kl1 * s * c.powi(2) + p.kl2 * s.powi(3)) * nu2 + p.kl3 * avg;
+    let lift = stall * (p.kl1 * s * c.powi(2) + p.kl2 * s.powi(3)) * nu2 + p.kl3 * avg;
     let drag = (p.kd1 * s.powi(2) * c + p.kd2 * c) * nu2 + p.kd3 * avg;
     Vec3::new(-drag, 0.0, -lift)
 }
@@ -101,4 +107,35 @@ pub fn vtol_wrench(v_b: &Vec3, a: &[f64; 4], p: &VtolParams) -> Wrench {
         torque_b: aerodynamic_torque_model(v_b, a, &flow, p) + propeller_torque_model(a, p),
         force_b: aerodynamic_force_model(a, &flow, p) + propeller_force_model(a),
     }
+}
+
+/// [`vtol_wrench`] with the named [`WingTerms`] (docs/models.md, "Side force and stall"): the lift
+/// polynomial times the stall factor `1 − (1 − p)·σ(α)`, and `F_y = −k_Y·v_y·|v_y|`. With no term
+/// on it is [`vtol_wrench`], bit for bit.
+pub fn vtol_wrench_with(v_b: &Vec3, a: &[f64; 4], p: &VtolParams, terms: &WingTerms) -> Wrench {
+    if !terms.any() {
+        return vtol_wrench(v_b, a, p);
+    }
+    let flow = Airflow::from_velocity(v_b);
+    Wrench {
+        torque_b: aerodynamic_torque_model(v_b, a, &flow, p) + propeller_torque_model(a, p),
+        force_b: aerodynamic_force_with(v_b, a, &flow, p, terms) + propeller_force_model(a),
+    }
+}
+
+/// [`aerodynamic_force_model`] with the [`WingTerms`]: the lift polynomial times the stall factor,
+/// plus the side force `−k_Y·v_y·|v_y|` along body y.
+pub fn aerodynamic_force_with(
+    v_b: &Vec3,
+    a: &[f64; 4],
+    flow: &Airflow,
+    p: &VtolParams,
+    terms: &WingTerms,
+) -> Vec3 {
+    let stall = terms
+        .stall
+        .map_or(1.0, |s| s.lift_factor(flow.angle_of_attack));
+    let mut force = aerodynamic_force(a, flow, p, stall);
+    force.y += terms.side_force(v_b);
+    force
 }
