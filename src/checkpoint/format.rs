@@ -2,6 +2,7 @@
 //! format version and the checksum.
 
 use crate::policy::TensorInfo;
+use crate::{Error, Result};
 use rand_chacha::ChaCha8Rng;
 use safetensors::Dtype;
 use serde::{Deserialize, Serialize};
@@ -71,6 +72,13 @@ pub struct CheckpointMeta {
     /// (module docs); absent in older files.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checksum: Option<String>,
+    /// The file holds the policy alone: the weights and the observation statistics, without
+    /// ADAM's moments, the rollout in progress and the current observations (written by
+    /// `flyonic export --format checkpoint`, [`crate::checkpoint::policy_only`]). It acts,
+    /// evaluates, exports and warm-starts weights (`train.init_load = "weights"`) like any
+    /// checkpoint; it cannot resume a run or hand on ADAM's moments. Absent: false.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub policy_only: bool,
 }
 
 /// The config-file spelling of a unit enum (`tanh`, `state_dependent`, …).
@@ -138,6 +146,41 @@ pub(crate) fn checksum<'a>(
         h.field(v.as_bytes());
     }
     format!("{CHECKSUM_ALGORITHM}:{:016x}", h.0)
+}
+
+/// A tensor to write: name, dtype, shape and little-endian bytes.
+pub(crate) type NamedTensor = (String, Dtype, Vec<usize>, Vec<u8>);
+
+/// The bytes of a checkpoint file of `tensors` and `meta`: the metadata keys `format`, `env`,
+/// `step` and `flyonic` (the JSON of `meta`), then the checksum over all of it (module docs of
+/// [`crate::checkpoint`]).
+pub(crate) fn serialize(tensors: &[NamedTensor], meta: &CheckpointMeta) -> Result<Vec<u8>> {
+    let mut md = HashMap::new();
+    md.insert("format".to_string(), FORMAT.to_string());
+    md.insert("env".to_string(), meta.env_kind.clone());
+    md.insert("step".to_string(), meta.step.to_string());
+    md.insert(
+        "flyonic".to_string(),
+        serde_json::to_string(meta)
+            .map_err(|e| Error::Other(format!("cannot encode checkpoint metadata: {e}")))?,
+    );
+    let sum = checksum(
+        tensors
+            .iter()
+            .map(|(n, dt, shape, data)| (n.as_str(), *dt, shape.as_slice(), data.as_slice())),
+        &md,
+    );
+    md.insert(CHECKSUM_KEY.to_string(), sum);
+    let views = tensors
+        .iter()
+        .map(|(name, dt, shape, data)| {
+            safetensors::tensor::TensorView::new(*dt, shape.clone(), data)
+                .map(|v| (name.clone(), v))
+                .map_err(|e| Error::Other(format!("tensor {name}: {e}")))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    safetensors::serialize(views, Some(md))
+        .map_err(|e| Error::Other(format!("cannot encode checkpoint: {e}")))
 }
 
 /// The shape `own` (a checkpoint's network, [`Checkpoint::own_shapes`]) gives the tensor named

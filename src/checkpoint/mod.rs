@@ -35,6 +35,7 @@
 //! half-written checkpoint.
 
 pub mod format;
+pub mod policy_only;
 pub mod reader;
 
 pub use format::{AdamMeta, CheckpointMeta, CHECKSUM_ALGORITHM, CHECKSUM_KEY, FORMAT, VERSION};

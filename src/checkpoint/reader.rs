@@ -381,6 +381,10 @@ impl Checkpoint {
 
     /// Copy ADAM's moments and scalars into `adam` (sized for `net`).
     pub fn load_adam(&self, net: &ActorCritic<f32>, adam: &mut Adam<f32>) -> Result<()> {
+        self.require_training_state(
+            "a warm start with ADAM's moments (train.init_load = \"weights_and_optimizer\")",
+            "set train.init_load = \"weights\" (fresh ADAM moments) or warm-start from the training checkpoint",
+        )?;
         let a = &self.meta.adam;
         let unit = |x: f64, hi_open: bool| x >= 0.0 && (x < 1.0 || (!hi_open && x == 1.0));
         let scalars = [

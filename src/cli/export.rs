@@ -1,6 +1,6 @@
 //! `flyonic export`.
 
-use flyonic::checkpoint::load_policy;
+use flyonic::checkpoint::{load_policy, Checkpoint};
 use flyonic::export::{c, onnx, ExportedPolicy};
 use flyonic::Error;
 use rand::SeedableRng;
@@ -15,6 +15,10 @@ enum Format {
     C,
     /// One ONNX model file (opset 13) at --out.
     Onnx,
+    /// The policy alone as a checkpoint file at --out: the weights and observation statistics
+    /// without ADAM's moments and the rollout (a quarter of a 256×256 training checkpoint). It
+    /// evaluates, flies and exports bit for bit like the original; it cannot resume a run.
+    Checkpoint,
 }
 
 /// Arguments of `flyonic export`.
@@ -24,11 +28,13 @@ Examples:
   flyonic export results/quadrotor3d_slow_improved/checkpoint.safetensors --format c --out policy_c/
   flyonic export tests/data/vtol2d_slow_improved.safetensors --format onnx --out vtol2d.onnx
   flyonic export POLICY --format onnx --out p.onnx --check-obs obs.csv > actions.csv
+  flyonic export runs/x/checkpoint.safetensors --format checkpoint --out results/x/checkpoint.safetensors
 
 The exported function is `flyonic eval --deterministic`'s: observation normalisation (if trained
 with it), the actor trunk, the mean head and the squash (docs/interop.md). C: `void
 flyonic_policy(const float obs[N], float action[M])`, no heap, weights as static const arrays.
-ONNX: input `obs` float32 [batch, N], output `action` float32 [batch, M].")]
+ONNX: input `obs` float32 [batch, N], output `action` float32 [batch, M]. checkpoint: the same file
+without the training state, for shipping a policy (docs/interop.md).")]
 pub struct ExportArgs {
     /// A checkpoint written by `flyonic train`.
     #[arg(value_name = "POLICY")]
@@ -36,7 +42,8 @@ pub struct ExportArgs {
     /// Output format.
     #[arg(long, value_enum)]
     format: Format,
-    /// Output directory (c: it gets flyonic_policy.h and flyonic_policy.c) or file (onnx).
+    /// Output directory (c: it gets flyonic_policy.h and flyonic_policy.c) or file (onnx,
+    /// checkpoint).
     #[arg(long, value_name = "DIR|FILE")]
     out: PathBuf,
     /// Verification aid: also print the Rust policy's deterministic actions for the observations
@@ -124,6 +131,10 @@ pub fn run(args: ExportArgs) -> flyonic::Result<ExitCode> {
         Format::C => c::write(&p, &args.out, &origin)?.to_vec(),
         Format::Onnx => {
             onnx::write(&p, &args.out, &origin)?;
+            vec![args.out.clone()]
+        }
+        Format::Checkpoint => {
+            Checkpoint::read(&args.policy)?.write_policy_only(&args.out)?;
             vec![args.out.clone()]
         }
     };

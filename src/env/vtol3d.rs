@@ -313,7 +313,10 @@ mod tests {
         let t = e.vehicle();
         assert_eq!(t.wing.side_force, 0.025);
         let stall = t.wing.stall.unwrap();
-        assert_eq!((stall.angle, stall.sharpness, stall.post_stall), (0.26, 50.0, 0.5));
+        assert_eq!(
+            (stall.angle, stall.sharpness, stall.post_stall),
+            (0.26, 50.0, 0.5)
+        );
         let alpha = 40f64.to_radians();
         let v_b = Vec3::new(8.0 * alpha.cos(), 3.0, 8.0 * alpha.sin());
         let a = [0.6, 0.5, 0.1, -0.2];
@@ -324,8 +327,14 @@ mod tests {
         assert!((with.force_b.y + 0.225).abs() < 1e-15, "{with:?}");
         assert!((with.force_b.z - 0.5 * model.force_b.z).abs() < 1e-9 * model.force_b.z.abs());
         // No term on: the faithful wrench bit for bit, and a config without `[wing]` has none.
-        assert_eq!(vtol_wrench_with(&v_b, &a, &t.params, &WingTerms::default()), model);
-        assert_eq!(Vtol3d::new(&EnvConfig::vtol3d()).unwrap().vehicle().wing, WingTerms::default());
+        assert_eq!(
+            vtol_wrench_with(&v_b, &a, &t.params, &WingTerms::default()),
+            model
+        );
+        assert_eq!(
+            Vtol3d::new(&EnvConfig::vtol3d()).unwrap().vehicle().wing,
+            WingTerms::default()
+        );
     }
 
     /// `[wing]` belongs to vtol3d: the other envs refuse it, naming the key.

@@ -6,9 +6,8 @@ use crate::checkpoint::format::*;
 use crate::checkpoint::Checkpoint;
 use crate::io::write_atomic;
 use crate::train::learner::Learner;
-use crate::{Error, Result};
+use crate::Result;
 use safetensors::Dtype;
-use std::collections::HashMap;
 use std::path::Path;
 
 /// Save the learner, the current observations, the envs' state and the run's bookkeeping
@@ -34,7 +33,7 @@ pub fn encode(
     run: serde_json::Value,
 ) -> Result<Vec<u8>> {
     let net = &learner.net;
-    let mut named: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
+    let mut named: Vec<NamedTensor> = Vec::new();
     for t in net.tensors() {
         let r = t.offset..t.offset + t.len();
         named.push((
@@ -148,39 +147,19 @@ pub fn encode(
         env_state,
         run,
         checksum: Some(CHECKSUM_ALGORITHM.into()),
+        policy_only: false,
     };
-    let mut md = HashMap::new();
-    md.insert("format".to_string(), FORMAT.to_string());
-    md.insert("env".to_string(), env_kind.to_string());
-    md.insert("step".to_string(), learner.step.to_string());
-    md.insert(
-        "flyonic".to_string(),
-        serde_json::to_string(&meta)
-            .map_err(|e| Error::Other(format!("cannot encode checkpoint metadata: {e}")))?,
-    );
-    let sum = checksum(
-        named
-            .iter()
-            .map(|(n, dt, shape, data)| (n.as_str(), *dt, shape.as_slice(), data.as_slice())),
-        &md,
-    );
-    md.insert(CHECKSUM_KEY.to_string(), sum);
-    let views = named
-        .iter()
-        .map(|(name, dt, shape, data)| {
-            safetensors::tensor::TensorView::new(*dt, shape.clone(), data)
-                .map(|v| (name.clone(), v))
-                .map_err(|e| Error::Other(format!("tensor {name}: {e}")))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    safetensors::serialize(views, Some(md))
-        .map_err(|e| Error::Other(format!("cannot encode checkpoint: {e}")))
+    serialize(&named, &meta)
 }
 
 impl Checkpoint {
     /// Restore everything a resumed run needs into `learner` (built from the same config).
     /// Returns the saved current observations.
     pub fn restore(&self, learner: &mut Learner) -> Result<Vec<f64>> {
+        self.require_training_state(
+            "resuming a run",
+            "resume from the run's own checkpoint.safetensors (or one in its checkpoints/)",
+        )?;
         self.load_weights(&mut learner.net)?;
         self.load_adam(&learner.net, &mut learner.adam)?;
         learner.adam.lr = self.meta.adam.lr;

@@ -29,9 +29,9 @@
 //! [initial]
 //! position = [0.0, 0.0, 0.0]   # or "first_waypoint"
 //!
-//! [wing]                       # vtol3d only, off by default: terms the tailsitter's model lacks
-//! side_force = 0.025           # k_Y [N·s²/m²]: F_y = −k_Y·v_y·|v_y|
-//! stall = { angle = 0.26 }     # the lift polynomial past α₀ blended to post_stall = 0.5 of itself
+//! # [wing]                     # env = "vtol3d" only, off by default: terms its model lacks
+//! # side_force = 0.025         # k_Y [N·s²/m²]: F_y = −k_Y·v_y·|v_y|
+//! # stall = { angle = 0.26 }   # the lift polynomial past α₀ blended to post_stall = 0.5 of itself
 //! ```
 
 mod course;

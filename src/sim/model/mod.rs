@@ -10,8 +10,8 @@ mod wing_terms;
 pub use crazyflie::{crazyflie_model, crazyflie_wrench, rotor_thrust};
 pub use mc::mc_model;
 pub use tailsitter::{
-    aerodynamic_force_model, aerodynamic_force_with, aerodynamic_torque_model, clamp_actuators, propeller_force_model,
-    propeller_torque_model, vtol_model, vtol_wrench, vtol_wrench_with, Airflow,
+    aerodynamic_force_model, aerodynamic_force_with, aerodynamic_torque_model, clamp_actuators,
+    propeller_force_model, propeller_torque_model, vtol_model, vtol_wrench, vtol_wrench_with, Airflow,
 };
 pub use wind::add_wind;
 pub use wing_terms::{Stall, WingTerms, MAX_SIDE_FORCE, MAX_STALL_SHARPNESS};

@@ -132,9 +132,7 @@ pub fn aerodynamic_force_with(
     p: &VtolParams,
     terms: &WingTerms,
 ) -> Vec3 {
-    let stall = terms
-        .stall
-        .map_or(1.0, |s| s.lift_factor(flow.angle_of_attack));
+    let stall = terms.stall.map_or(1.0, |s| s.lift_factor(flow.angle_of_attack));
     let mut force = aerodynamic_force(a, flow, p, stall);
     force.y += terms.side_force(v_b);
     force

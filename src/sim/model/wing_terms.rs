@@ -152,7 +152,7 @@ mod tests {
         let b = 26f64.exp();
         assert!((s.blend(0.26) - (2.0 + b) / (2.0 * (1.0 + b))).abs() < 1e-15);
         assert!((s.blend(0.26) - 0.5).abs() < 1e-11);
-        for a in [0.6, 1.0, 1.5707, 3.0, std::f64::consts::PI] {
+        for a in [0.6, 1.0, 1.5, 3.0, std::f64::consts::PI] {
             assert!((s.blend(a) - 1.0).abs() < 1e-7, "{a}");
             assert!((s.blend(a) - s.blend(-a)).abs() < 1e-15, "{a}");
         }
@@ -176,18 +176,48 @@ mod tests {
     #[test]
     fn bad_terms_name_the_field_and_the_range() {
         let cases = [
-            (WingTerms { side_force: -0.1, stall: None }, "wing.side_force"),
-            (WingTerms { side_force: f64::NAN, stall: None }, "wing.side_force"),
             (
-                WingTerms { side_force: 0.0, stall: Some(Stall { angle: 1.6, ..Stall::default() }) },
+                WingTerms {
+                    side_force: -0.1,
+                    stall: None,
+                },
+                "wing.side_force",
+            ),
+            (
+                WingTerms {
+                    side_force: f64::NAN,
+                    stall: None,
+                },
+                "wing.side_force",
+            ),
+            (
+                WingTerms {
+                    side_force: 0.0,
+                    stall: Some(Stall {
+                        angle: 1.6,
+                        ..Stall::default()
+                    }),
+                },
                 "wing.stall.angle",
             ),
             (
-                WingTerms { side_force: 0.0, stall: Some(Stall { sharpness: 500.0, ..Stall::default() }) },
+                WingTerms {
+                    side_force: 0.0,
+                    stall: Some(Stall {
+                        sharpness: 500.0,
+                        ..Stall::default()
+                    }),
+                },
                 "wing.stall.sharpness",
             ),
             (
-                WingTerms { side_force: 0.0, stall: Some(Stall { post_stall: 1.5, ..Stall::default() }) },
+                WingTerms {
+                    side_force: 0.0,
+                    stall: Some(Stall {
+                        post_stall: 1.5,
+                        ..Stall::default()
+                    }),
+                },
                 "wing.stall.post_stall",
             ),
         ];
