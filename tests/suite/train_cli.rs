@@ -177,48 +177,36 @@ fn a_missing_init_from_checkpoint_names_the_key() {
 fn a_policy_only_checkpoint_evaluates_alike_and_refuses_to_resume() {
     let d = tmp("policy-only");
     let run = d.join("run");
-    let o = flyonic(&[
-        "train",
-        config(),
-        "--out",
-        run.to_str().unwrap(),
-        "--steps",
-        "1600",
-        "--quiet",
-    ]);
+    let train = |cfg: &Path, out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "train",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        flyonic(&args)
+    };
+    let o = train(Path::new(config()), &run, &["--steps", "1600"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let full = run.join("checkpoint.safetensors");
     let slim = d.join("policy.safetensors");
-    let o = flyonic(&[
-        "export",
-        full.to_str().unwrap(),
-        "--format",
-        "checkpoint",
-        "--out",
-        slim.to_str().unwrap(),
-    ]);
+    let (full_s, slim_s) = (full.to_str().unwrap(), slim.to_str().unwrap());
+    let o = flyonic(&["export", full_s, "--format", "checkpoint", "--out", slim_s]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let size = |p: &Path| std::fs::metadata(p).unwrap().len();
     assert!(size(&slim) < size(&full), "{} vs {}", size(&slim), size(&full));
-    let eval = |p: &Path| {
-        let o = flyonic(&["eval", p.to_str().unwrap(), "--json", "--episodes", "16"]);
+    let eval = |p: &str| {
+        let o = flyonic(&["eval", p, "--json", "--episodes", "16"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         o.stdout
     };
-    assert_eq!(eval(&full), eval(&slim));
+    assert_eq!(eval(full_s), eval(slim_s));
 
     // Resuming a run whose checkpoint is the copy.
     std::fs::copy(&slim, &full).unwrap();
-    let o = flyonic(&[
-        "train",
-        config(),
-        "--out",
-        run.to_str().unwrap(),
-        "--steps",
-        "3200",
-        "--resume",
-        "--quiet",
-    ]);
+    let o = train(Path::new(config()), &run, &["--steps", "3200", "--resume"]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && e.contains("policy alone") && e.contains("resuming a run"),
@@ -227,44 +215,16 @@ fn a_policy_only_checkpoint_evaluates_alike_and_refuses_to_resume() {
     assert!(!e.contains("panicked"), "{e}");
 
     // A warm start: ADAM's moments (the default) refused, the weights alone accepted.
-    let warm = |name: &str, extra: &[&str]| {
-        let mut args = vec![
-            "train",
-            config(),
-            "--steps",
-            "800",
-            "--quiet",
-            "--init-from",
-            slim.to_str().unwrap(),
-        ];
-        let out = d.join(name);
-        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
-        args.extend_from_slice(extra);
-        flyonic(&args)
-    };
-    let o = warm("warm_adam", &[]);
+    let warm = ["--steps", "800", "--init-from", slim_s];
+    let o = train(Path::new(config()), &d.join("warm_adam"), &warm);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && e.contains("policy alone") && e.contains("init_load"),
         "{e}"
     );
     let cfg = d.join("weights.toml");
-    std::fs::write(
-        &cfg,
-        format!("extends = \"{}\"\n[train]\ninit_load = \"weights\"\n", config()),
-    )
-    .unwrap();
-    let out = d.join("warm_weights");
-    let o = flyonic(&[
-        "train",
-        cfg.to_str().unwrap(),
-        "--steps",
-        "800",
-        "--quiet",
-        "--init-from",
-        slim.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let text = format!("extends = \"{}\"\n[train]\ninit_load = \"weights\"\n", config());
+    std::fs::write(&cfg, text).unwrap();
+    let o = train(&cfg, &d.join("warm_weights"), &warm);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
