@@ -18,10 +18,11 @@ from .policy import Policy
 from .evaluation import evaluate
 from .training import load_config, train
 from .controller import PidController
+from ._native import Transition
 from . import errors
 from .errors import FlyonicError
 
 # flyonic.sb3 (a Stable-Baselines3 VecEnv) is imported on its own: `import flyonic.sb3`.
 
-__all__ = ["__version__", "ENV_IDS", "RECIPES", "FlyonicEnv", "VectorEnv", "make", "make_vec", "Policy", "evaluate", "load_config", "train", "PidController", "errors", "FlyonicError"]
+__all__ = ["__version__", "ENV_IDS", "RECIPES", "FlyonicEnv", "VectorEnv", "make", "make_vec", "Policy", "evaluate", "load_config", "train", "PidController", "Transition", "errors", "FlyonicError"]
 

@@ -12,6 +12,7 @@ mod errors;
 mod evaluate;
 mod policy;
 mod train;
+mod transition;
 mod vec_env;
 
 /// The extension module.
@@ -26,5 +27,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     evaluate::register(m)?;
     train::register(m)?;
     controller::register(m)?;
+    transition::register(m)?;
     Ok(())
 }

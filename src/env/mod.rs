@@ -22,6 +22,7 @@ pub mod reference_starts;
 pub mod reward;
 pub mod termination;
 pub mod throughput;
+pub mod transition;
 pub mod vec;
 pub mod vehicle;
 pub mod vtol2d;

@@ -89,7 +89,8 @@ impl Default for Stall {
 }
 
 impl WingTerms {
-    /// Whether any term is on (the env then takes the longer path of [`WingTerms::apply`]).
+    /// Whether any term is on (the env then takes the longer path of
+    /// [`crate::sim::model::vtol_wrench_with`]).
     pub fn any(&self) -> bool {
         self.side_force != 0.0 || self.stall.is_some()
     }
