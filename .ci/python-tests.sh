@@ -19,10 +19,10 @@ stamp "fresh venv, pip install ./python"
 "$python" -m venv "$venv"
 pip=("$venv/bin/python" -m pip --disable-pip-version-check)
 "${pip[@]}" install --quiet ./python
-stamp "test tools (pytest, safetensors; ray[tune], tensorboard, onnxruntime where they install)"
+stamp "test tools (pytest, safetensors; ray[tune], tensorboard, onnxruntime, casadi where they install)"
 "${pip[@]}" install --quiet "pytest>=7" "safetensors>=0.4"
 # Optional test dependencies: where one cannot be installed, its tests are skipped with that reason.
-for extra in "ray[tune]>=2.9" "tensorboard>=2.10" "onnxruntime>=1.15"; do
+for extra in "ray[tune]>=2.9" "tensorboard>=2.10" "onnxruntime>=1.15" "casadi>=3.6"; do
     if ! "${pip[@]}" install --quiet "$extra"; then
         echo "python-tests: $extra cannot be installed here; the tests that need it will be skipped" >&2
     fi

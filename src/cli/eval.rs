@@ -18,6 +18,7 @@ Examples:
   flyonic eval runs/office_fast/checkpoint.safetensors --episodes 30 --json
   flyonic eval POLICY --env office --deterministic
   flyonic eval POLICY --trajectories courses.json     # [[[x,y,z], ...], ...]: one episode per course
+  flyonic eval POLICY --reference ref.json           # gaps against full-model plans (python -m flyonic.min_time)
   flyonic eval --controller pid-tuned --env office    # the PID baseline (docs/controller.md)
   flyonic eval POLICY --robustness mass=0.8:1.2:9 --robustness-out robust/mass   # one-parameter sweep
 
@@ -60,6 +61,11 @@ pub struct EvalArgs {
     /// point); one episode per course.
     #[arg(long, value_name = "FILE")]
     trajectories: Option<PathBuf>,
+    /// Minimum-time references of the full model (`python -m flyonic.min_time --out FILE`):
+    /// fly the file's courses, one episode each, and report the gap against its reference times
+    /// instead of the point-mass planner's (docs/planning.md, "The full model's limit").
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["trajectories", "episodes", "robustness"])]
+    reference: Option<PathBuf>,
     /// Fly the mean action instead of sampling.
     #[arg(long)]
     deterministic: bool,
@@ -93,6 +99,64 @@ pub fn read_courses(path: &Path) -> flyonic::Result<Vec<Vec<[f64; 3]>>> {
     Ok(courses)
 }
 
+/// A course: its N + 1 points `[x, y, z]`, the last one the dummy point.
+type Course = Vec<[f64; 3]>;
+
+/// The courses of a `--reference` file and the reference time of those that have one.
+pub struct References {
+    courses: Vec<Course>,
+    times: Vec<(Course, f64)>,
+}
+
+/// A file of `flyonic.min_time`: `{"env", "courses": [{"course": [[x, y, z], …], "time": T}, …]}`
+/// (a course without `time` had no plan that replayed); the env must be `kind`, the times finite
+/// and positive.
+pub fn read_references(path: &Path, kind: &str) -> flyonic::Result<References> {
+    #[derive(serde::Deserialize)]
+    struct Row {
+        course: Vec<[f64; 3]>,
+        time: Option<f64>,
+    }
+    #[derive(serde::Deserialize)]
+    struct File {
+        env: String,
+        courses: Vec<Row>,
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let f: File = serde_json::from_str(&text).map_err(|e| Error::Parse {
+        path: path.into(),
+        message: format!("expected the JSON of `python -m flyonic.min_time` ({{\"env\", \"courses\": [{{\"course\", \"time\"}}, …]}}): {e}"),
+    })?;
+    if f.env != kind {
+        return Err(Error::invalid(
+            "--reference",
+            path.display(),
+            format!("holds references for env {}; the policy flies {kind}", f.env),
+        ));
+    }
+    if f.courses.is_empty() {
+        return Err(Error::invalid("--reference", path.display(), "holds no course"));
+    }
+    let mut pairs = Vec::new();
+    for (i, r) in f.courses.iter().enumerate() {
+        match r.time {
+            Some(t) if !(t.is_finite() && t > 0.0) => {
+                return Err(Error::invalid(
+                    format!("--reference {} courses[{i}].time", path.display()),
+                    t,
+                    "must be finite and > 0 (seconds)",
+                ))
+            }
+            Some(t) => pairs.push((r.course.clone(), t)),
+            None => {}
+        }
+    }
+    Ok(References {
+        courses: f.courses.into_iter().map(|r| r.course).collect(),
+        times: pairs,
+    })
+}
+
 fn num(x: f64) -> serde_json::Value {
     if x.is_finite() {
         serde_json::json!(x)
@@ -113,15 +177,23 @@ pub(super) fn gap_json(g: &flyonic::plan::gap::Gaps) -> serde_json::Value {
         "min": num(g.min),
         "reference": list(&g.references),
         "gap": list(&g.gaps),
+        "reference_kind": match g.source {
+            flyonic::plan::gap::ReferenceSource::PointMass => "point_mass",
+            flyonic::plan::gap::ReferenceSource::FullModel => "full_model",
+        },
     })
 }
 
 /// The table's optimality-gap line.
 pub(super) fn gap_line(g: &flyonic::plan::gap::Gaps) -> String {
     let c = |x: f64| flyonic::io::number_text::console(x, 4);
+    let what = match g.source {
+        flyonic::plan::gap::ReferenceSource::PointMass => "point-mass",
+        flyonic::plan::gap::ReferenceSource::FullModel => "full-model",
+    };
     let reference = match g.references.iter().flatten().next() {
-        Some(r) if g.planned == 1 => format!("point-mass reference {r:.3} s"),
-        _ => format!("point-mass references of {} courses", g.planned),
+        Some(r) if g.planned == 1 => format!("{what} reference {r:.3} s"),
+        _ => format!("{what} references of {} courses", g.planned),
     };
     format!(
         "optimality gap        mean {}, min {} (completion time / {reference})",
@@ -171,8 +243,17 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let mut given = None;
-    let (mut env, episodes) = match &args.trajectories {
-        Some(path) => {
+    let references = match &args.reference {
+        Some(path) => Some(read_references(path, choice.kind_name())?),
+        None => None,
+    };
+    let (mut env, episodes) = match (&args.trajectories, &references) {
+        (_, Some(r)) => {
+            let env = choice.make_course_env(n, &r.courses)?;
+            given = Some(r.courses.clone());
+            (env, r.courses.len())
+        }
+        (Some(path), None) => {
             if args.episodes.is_some() {
                 return Err(Error::invalid(
                     "--episodes",
@@ -186,7 +267,7 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
             given = Some(courses);
             (env, k)
         }
-        None => {
+        (None, None) => {
             let k = args.episodes.unwrap_or(cfg.eval.episodes);
             check_episodes("--episodes", k)?;
             (choice.make_vec_env(n, seed, cfg.threads)?, k)
@@ -202,7 +283,12 @@ pub fn run(args: EvalArgs) -> flyonic::Result<ExitCode> {
         &mut rng,
     )?;
     let m = EvalMetrics::from_episodes(&eps);
-    let gap = flyonic::eval::protocol::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?;
+    let gap = match (&references, &given) {
+        (Some(r), Some(courses)) => Some(flyonic::eval::protocol::optimality_gap_given(
+            courses, &r.times, n, &eps,
+        )?),
+        _ => flyonic::eval::protocol::optimality_gap(&choice, given.as_deref(), n, seed, &eps)?,
+    };
     if args.json {
         let mut o = serde_json::json!({
             "episodes": m.episodes,

@@ -322,6 +322,24 @@ pub fn optimality_gap(
     gap::gaps(cfg, &courses, eps, gap::every_core()).map(Some)
 }
 
+/// The optimality gap of an evaluation of the `given` courses against given reference times
+/// (`flyonic eval --reference`): `references` holds `(course, time)` pairs, one per course with a
+/// reference; the successes of the others have none.
+pub fn optimality_gap_given(
+    given: &[Vec<[f64; 3]>],
+    references: &[(Vec<[f64; 3]>, f64)],
+    n_envs: usize,
+    eps: &[EpisodeSummary],
+) -> Result<Gaps> {
+    let v = |c: &[[f64; 3]]| c.iter().map(|p| crate::Vec3::from(*p)).collect::<Vec<_>>();
+    let courses: Vec<_> = gap::given_course_order(given.len(), n_envs)
+        .into_iter()
+        .map(|i| v(&given[i]))
+        .collect();
+    let pairs: Vec<_> = references.iter().map(|(c, t)| (v(c), *t)).collect();
+    gap::gaps_given(&courses, eps, &pairs)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,5 +1,7 @@
 //! The optimality gap of `flyonic eval`: each successful episode's completion time over the
-//! point-mass reference of its course (docs/planning.md, The optimality gap).
+//! point-mass reference of its course (docs/planning.md, The optimality gap), or over a given
+//! reference time per course (`flyonic eval --reference`: the full model's, docs/planning.md,
+//! "The full model's limit").
 
 use crate::env::{env_rng, make_env, EnvConfig, EpisodeSummary};
 use crate::error::{Error, Result};
@@ -42,8 +44,19 @@ pub struct Gaps {
     pub mean: f64,
     /// Smallest gap (NaN without one).
     pub min: f64,
-    /// Distinct courses planned.
+    /// Distinct courses planned (or looked up).
     pub planned: usize,
+    /// What the references are.
+    pub source: ReferenceSource,
+}
+
+/// Where the references of a [`Gaps`] come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReferenceSource {
+    /// The point-mass planner (`flyonic plan`).
+    PointMass,
+    /// Given times per course: the full model's minimum-time plans (`flyonic.min_time`).
+    FullModel,
 }
 
 /// `norm_way` of a course (the env's path length: the N − 1 real segments).
@@ -64,6 +77,34 @@ pub fn gaps(
     courses: &[Vec<Vec3>],
     episodes: &[EpisodeSummary],
     threads: usize,
+) -> Result<Gaps> {
+    gaps_against(courses, episodes, ReferenceSource::PointMass, |distinct| {
+        Ok(plan_all(cfg, distinct, threads)?.into_iter().map(Some).collect())
+    })
+}
+
+/// [`gaps`] with the references of the given `(course, time)` pairs, found by equal course
+/// points; a success whose course has none gets no gap.
+pub fn gaps_given(
+    courses: &[Vec<Vec3>],
+    episodes: &[EpisodeSummary],
+    given: &[(Vec<Vec3>, f64)],
+) -> Result<Gaps> {
+    gaps_against(courses, episodes, ReferenceSource::FullModel, |distinct| {
+        Ok(distinct
+            .iter()
+            .map(|c| given.iter().find(|(g, _)| g.as_slice() == *c).map(|(_, t)| *t))
+            .collect())
+    })
+}
+
+/// The gaps with the references `reference_of` gives for the distinct courses of the successes
+/// (none for a course it has none for).
+fn gaps_against(
+    courses: &[Vec<Vec3>],
+    episodes: &[EpisodeSummary],
+    source: ReferenceSource,
+    reference_of: impl FnOnce(&[&[Vec3]]) -> Result<Vec<Option<f64>>>,
 ) -> Result<Gaps> {
     if courses.len() != episodes.len() {
         return Err(Error::Other(format!(
@@ -94,8 +135,8 @@ pub fn gaps(
                 })
         }));
     }
-    let planned = plan_all(cfg, &distinct, threads)?;
-    let references: Vec<Option<f64>> = which.iter().map(|w| w.map(|i| planned[i])).collect();
+    let planned = reference_of(&distinct)?;
+    let references: Vec<Option<f64>> = which.iter().map(|w| w.and_then(|i| planned[i])).collect();
     let gaps: Vec<Option<f64>> = references
         .iter()
         .zip(episodes)
@@ -111,7 +152,8 @@ pub fn gaps(
         min: g.iter().copied().reduce(f64::min).unwrap_or(f64::NAN),
         references,
         gaps,
-        planned: distinct.len(),
+        planned: planned.iter().flatten().count(),
+        source,
     })
 }
 

@@ -502,3 +502,84 @@ fn the_plan_is_called_a_reference_not_a_bound() {
         "{plan_out}"
     );
 }
+
+/// `eval --reference FILE` flies the file's courses and divides by its times: a course with a
+/// time gets `t_end / time`, one without none; a file for another env, a bad time or a success
+/// whose course has no entry are refused by name.
+#[test]
+fn eval_divides_by_the_given_full_model_references() {
+    let cfg = EnvConfig::vtol3d();
+    let mut env = flyonic::env::make_env(&cfg).unwrap();
+    let mut courses = Vec::new();
+    for seed in [4u64, 5] {
+        env.reset(&mut flyonic::env::env_rng(seed, 0)).unwrap();
+        let pts: Vec<[f64; 3]> = env.course().points().iter().map(|p| [p.x, p.y, p.z]).collect();
+        courses.push(pts);
+    }
+    let file = |name: &str, env: &str, times: [Option<f64>; 2]| {
+        let rows: Vec<serde_json::Value> = courses
+            .iter()
+            .zip(times)
+            .map(|(c, t)| match t {
+                Some(t) => serde_json::json!({"course": c, "time": t}),
+                None => serde_json::json!({"course": c}),
+            })
+            .collect();
+        temp_toml(
+            name,
+            &serde_json::json!({"env": env, "courses": rows}).to_string(),
+        )
+    };
+    let policy = "results/vtol3d/checkpoint.safetensors";
+    let f = file("ref.json", "vtol3d", [Some(2.5), None]);
+    let (code, stdout, stderr) = run_flyonic(&[
+        "eval",
+        policy,
+        "--reference",
+        f.to_str().unwrap(),
+        "--deterministic",
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let o: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(o["episodes"], 2);
+    let g = &o["optimality_gap"];
+    assert_eq!(g["reference_kind"], "full_model");
+    assert_eq!(g["reference"][0], 2.5);
+    assert!(g["reference"][1].is_null() && g["gap"][1].is_null(), "{g}");
+    // The gap times the reference is the episode's completion time: whole env steps, at least
+    // the best of the two.
+    let t0 = g["gap"][0].as_f64().unwrap() * 2.5;
+    assert!(((t0 / 0.025) - (t0 / 0.025).round()).abs() < 1e-9, "{t0}");
+    assert!(t0 >= o["best_completion_time"].as_f64().unwrap() - 1e-12, "{t0}");
+    let (_, table, _) = run_flyonic(&[
+        "eval",
+        policy,
+        "--reference",
+        f.to_str().unwrap(),
+        "--deterministic",
+    ]);
+    assert!(table.contains("full-model reference 2.500 s"), "{table}");
+
+    let other = file("other.json", "vtol2d", [Some(2.5), Some(2.5)]);
+    let (code, _, e) = run_flyonic(&["eval", policy, "--reference", other.to_str().unwrap()]);
+    assert!(
+        code != Some(0) && e.contains("--reference") && e.contains("vtol2d"),
+        "{e}"
+    );
+    let bad = file("bad.json", "vtol3d", [Some(-1.0), Some(2.5)]);
+    let (code, _, e) = run_flyonic(&["eval", policy, "--reference", bad.to_str().unwrap()]);
+    assert!(
+        code != Some(0) && e.contains("courses[0].time") && e.contains("-1"),
+        "{e}"
+    );
+    let (code, _, e) = run_flyonic(&[
+        "eval",
+        policy,
+        "--reference",
+        f.to_str().unwrap(),
+        "--episodes",
+        "3",
+    ]);
+    assert!(code != Some(0) && e.contains("--episodes"), "{e}");
+}
