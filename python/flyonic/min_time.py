@@ -1,5 +1,5 @@
-"""Minimum-time references of the full tailsitter model (``vtol3d``): docs/planning.md, "The full
-model's limit".
+"""Minimum-time references of the full tailsitter model (``vtol3d``, and ``vtol2d`` in its faithful
+plane): docs/planning.md, "The full model's limit".
 
 Direct multiple shooting on the env's own transition: one node per env step, the step length of
 each segment (start to target 1, target 1 to 2, ...) a decision variable, the passage tolerance as
@@ -31,15 +31,17 @@ import numpy as np
 
 from ._native import Env, Transition
 
-KIND = "vtol3d"
-NX, NU = 18, 4
+NX = 18
 # The ETH tailsitter (docs/parameters.md, eth_vtol_param) and the env's limits (docs/environments.md).
 _P = dict(rho=1.2, ad=0.0133, kp1=1e-4, b_pitch=7.46e-6, b_yaw=4.12e-6, b_roll=3.19e-6,
           c_pitch=2.18e-4, c_roll=3.18e-4, kappa=8.72e-3, arm=0.14, kl1=0.1, kl2=0.1, kd1=1e-4,
           kd2=1e-4, mass=0.150, inertia=(4.62e-4, 2.32e-3, 1.87e-3))
-U_LOW = np.array([0.1, 0.1, -0.87, -0.87])
-U_HIGH = np.array([1.2, 1.2, 0.79, 0.79])
-Z_FLOOR = -5.0        # vtol3d ends below this height
+# The actions of each kind (rotor thrusts [N], flap angles [rad]) and their limits.
+LIMITS = {
+    "vtol3d": (np.array([0.1, 0.1, -0.87, -0.87]), np.array([1.2, 1.2, 0.79, 0.79])),
+    "vtol2d": (np.array([0.1, 0.1]), np.array([1.2, 1.2])),
+}
+Z_FLOOR = -5.0        # both tailsitter envs end below this height
 MAX_RATE = 100.0      # and above this body rate [rad/s]
 # Smoothing of the two kinks of the model (at airspeed 0 and at v_x = 0): |difference| to the
 # Rust transition below 1e-11 on random states (check_transcription).
@@ -54,17 +56,28 @@ def _casadi():
     return casadi
 
 
-def transition_expression():
-    """The vtol3d transition ``x' = F(x, u, h)`` as a CasADi function (faithful model, no wing
-    terms), rows as ``flyonic.Transition``'s: x_W, v_B, R_W row by row, omega_B. Actions are taken
-    inside the model's limits (the NLP bounds them; the Rust step clamps)."""
+def _kind(kind: str) -> str:
+    if kind not in LIMITS:
+        raise ValueError(f"invalid kind = {kind!r}: must be one of {sorted(LIMITS)} (the tailsitter envs)")
+    return kind
+
+
+def transition_expression(kind: str = "vtol3d"):
+    """The transition ``x' = F(x, u, h)`` of ``kind`` as a CasADi function (faithful model, no
+    wing terms), rows as ``flyonic.Transition``'s: x_W, v_B, R_W row by row, omega_B. Actions are
+    taken inside the model's limits (the NLP bounds them; the Rust step clamps). vtol2d: the two
+    rotor thrusts, flaps at 0, and the planar restriction (docs/environments.md, The 2D
+    restriction): the model sees the full v_B, then F_z, tau_x, tau_y, v_z, omega_x and omega_y are
+    zeroed before the step."""
     ca = _casadi()
     p = _P
+    planar = _kind(kind) == "vtol2d"
     x = ca.SX.sym("x", NX)
-    u = ca.SX.sym("u", NU)
+    u = ca.SX.sym("u", len(LIMITS[kind][0]))
     h = ca.SX.sym("h")
     pos, v, rot, w = x[0:3], x[3:6], ca.reshape(x[6:15], 3, 3).T, x[15:18]
-    f_r, f_l, d_r, d_l = u[0], u[1], u[2], u[3]
+    f_r, f_l = u[0], u[1]
+    d_r, d_l = (0, 0) if planar else (u[2], u[3])
     vx, vz = v[0], v[2]
     nu2 = vx**2 + vz**2
     nu = ca.sqrt(nu2 + _EPS)
@@ -80,6 +93,11 @@ def transition_expression():
     roll = (p["b_roll"] + p["c_roll"] * d_r) * vr2 - (p["b_roll"] + p["c_roll"] * d_l) * vl2
     yaw = p["b_yaw"] * (vr2 - vl2)
     torque = ca.vertcat(roll + p["kappa"] * (f_r - f_l), pitch, yaw + p["arm"] * (f_l - f_r))
+    if planar:
+        force = ca.vertcat(force[0], force[1], 0)
+        torque = ca.vertcat(0, 0, torque[2])
+        v = ca.vertcat(v[0], v[1], 0)
+        w = ca.vertcat(0, 0, w[2])
     inertia = ca.DM(p["inertia"])
     gravity = ca.DM([0.0, 0.0, -9.81])
     # rigid_body_simple (docs/integrators.md): semi-implicit Euler, then the Rodrigues rotation.
@@ -93,13 +111,14 @@ def transition_expression():
     sk = ca.vertcat(ca.horzcat(0, -om[2], om[1]), ca.horzcat(om[2], 0, -om[0]), ca.horzcat(-om[1], om[0], 0))
     rot1 = (ca.DM.eye(3) + sk * a + sk @ sk * b) @ rot
     x1 = ca.vertcat(pos1, rot1.T @ v_w1, ca.reshape(rot1.T, 9, 1), w1)
-    return ca.Function("vtol3d_step", [x, u, h], [x1])
+    return ca.Function(f"{kind}_step", [x, u, h], [x1])
 
 
-def check_transcription(rows: int = 200, seed: int = 0) -> float:
-    """The largest difference between the CasADi and the Rust transition over ``rows`` random
-    states, actions and step lengths (attitudes uniform, speeds up to ~20 m/s)."""
-    f, g = Transition(KIND), transition_expression()
+def check_transcription(rows: int = 200, seed: int = 0, kind: str = "vtol3d") -> float:
+    """The largest difference between the CasADi and the Rust transition of ``kind`` over
+    ``rows`` random states, actions and step lengths (attitudes uniform, speeds up to ~20 m/s)."""
+    f, g = Transition(_kind(kind)), transition_expression(kind)
+    u_low, u_high = LIMITS[kind]
     rng = np.random.default_rng(seed)
     worst = 0.0
     for _ in range(rows):
@@ -111,7 +130,7 @@ def check_transcription(rows: int = 200, seed: int = 0) -> float:
             [2 * (x0 * z0 - y0 * w0), 2 * (y0 * z0 + x0 * w0), 1 - 2 * (x0 * x0 + y0 * y0)],
         ])
         x = np.concatenate([rng.normal(size=3) * 5, rng.normal(size=3) * 6, rot.ravel(), rng.normal(size=3) * 5])
-        u = rng.uniform(U_LOW, U_HIGH)
+        u = rng.uniform(u_low, u_high)
         h = rng.uniform(0.005, 0.05)
         worst = max(worst, float(np.max(np.abs(f.step(x, u, h)[0] - np.array(g(x, u, h)).ravel()))))
     return worst
@@ -135,23 +154,24 @@ def _row(env: Env) -> np.ndarray:
     return np.array(s["x_w"] + s["v_b"] + sum(s["r_w"], []) + s["omega_b"], dtype=float)
 
 
-def course_of(seed: int, config: Optional[dict] = None) -> np.ndarray:
-    """The course ``flyonic fly --env vtol3d --seed SEED`` flies: the start, the targets and the
+def course_of(seed: int, config: Optional[dict] = None, kind: str = "vtol3d") -> np.ndarray:
+    """The course ``flyonic fly --env KIND --seed SEED`` flies: the start, the targets and the
     dummy point, (N + 1) x 3."""
-    env = Env(KIND, config)
+    env = Env(_kind(kind), config)
     env.reset(seed=seed)
     return np.array(env.course()[0])
 
 
-def replay(course: np.ndarray, actions: np.ndarray, config: Optional[dict] = None) -> Flight:
-    """Fly ``actions`` open loop on ``course`` in the Rust env (actions clipped to the limits);
-    stops at the episode's end."""
-    env = Env(KIND, config, strict_actions=False)
+def replay(course: np.ndarray, actions: np.ndarray, config: Optional[dict] = None, kind: str = "vtol3d") -> Flight:
+    """Fly ``actions`` open loop on ``course`` in the Rust env of ``kind`` (actions clipped to
+    the limits); stops at the episode's end."""
+    env = Env(_kind(kind), config, strict_actions=False)
+    u_low, u_high = LIMITS[kind]
     env.reset(waypoints=np.asarray(course, float))
     states, done_actions, reach = [_row(env)], [], []
     reached = 1
     for a in actions:
-        a = np.clip(a, U_LOW, U_HIGH)
+        a = np.clip(a, u_low, u_high)
         _, _, terminated, truncated, info = env.step(a)
         states.append(_row(env))
         done_actions.append(a)
@@ -165,16 +185,18 @@ def replay(course: np.ndarray, actions: np.ndarray, config: Optional[dict] = Non
 
 def policy_flight(policy, course: np.ndarray, deterministic: bool = True, seed: int = 0) -> Flight:
     """A trained policy's flight on ``course`` (closed loop, the policy's own env config)."""
-    env = Env(KIND, policy.config.get("env"), strict_actions=False)
+    kind = _kind(policy.env_kind)
+    u_low, u_high = LIMITS[kind]
+    env = Env(kind, policy.config.get("env"), strict_actions=False)
     obs, _ = env.reset(waypoints=np.asarray(course, float))
     policy.seed(seed)
     states, actions, reach = [_row(env)], [], []
     reached = 1
     while True:
         a = np.asarray(policy.act(obs, deterministic=deterministic), float)
-        obs, _, terminated, truncated, info = env.step(np.clip(a, U_LOW, U_HIGH))
+        obs, _, terminated, truncated, info = env.step(np.clip(a, u_low, u_high))
         states.append(_row(env))
-        actions.append(np.clip(a, U_LOW, U_HIGH))
+        actions.append(np.clip(a, u_low, u_high))
         while info["reached"] > reached:
             reach.append(len(actions))
             reached += 1
@@ -211,17 +233,19 @@ def _resample(flight: Flight, counts: Sequence[int]) -> tuple:
     return np.array(xs), np.array(us)
 
 
-def _solve(course, x0, counts, x_init, u_init, h_bounds, r_tol, off_path, margin, fixed_h=None, max_iter=500):
+def _solve(kind, course, x0, counts, x_init, u_init, h_bounds, r_tol, off_path, margin, fixed_h=None, max_iter=500):
     """One NLP: returns (ok, X, U, H)."""
     ca = _casadi()
-    step = transition_expression()
+    step = transition_expression(kind)
+    u_low, u_high = LIMITS[kind]
+    nu = len(u_low)
     targets = np.asarray(course, float)[1 : 1 + len(counts)]
     starts = np.asarray(course, float)[: len(counts)]
     K = int(sum(counts))
     seg = np.repeat(np.arange(len(counts)), counts)
     opti = ca.Opti()
     X = opti.variable(NX, K + 1)
-    U = opti.variable(NU, K)
+    U = opti.variable(nu, K)
     T = opti.variable(1, K)  # position of each node's projection on its segment, in [0, 1]
     H = opti.variable(len(counts)) if fixed_h is None else ca.DM([fixed_h] * len(counts))
     opti.subject_to(X[:, 0] == x0)
@@ -235,8 +259,8 @@ def _solve(course, x0, counts, x_init, u_init, h_bounds, r_tol, off_path, margin
     for j, e in enumerate(ends):
         opti.subject_to(ca.sumsqr(X[0:3, int(e)] - targets[j]) <= (r_tol - margin) ** 2)
     opti.subject_to(opti.bounded(0, T, 1))
-    for i in range(NU):
-        opti.subject_to(opti.bounded(U_LOW[i], U[i, :], U_HIGH[i]))
+    for i in range(nu):
+        opti.subject_to(opti.bounded(u_low[i], U[i, :], u_high[i]))
     opti.subject_to(X[2, :] >= Z_FLOOR + 0.5)
     du = U[:, 1:] - U[:, :-1]
     smooth = 1e-6 * ca.sumsqr(du)
@@ -260,13 +284,16 @@ def _solve(course, x0, counts, x_init, u_init, h_bounds, r_tol, off_path, margin
 
 
 def solve(course: np.ndarray, start: Flight, dt: float = 0.025, r_tol: float = 1.0, off_path: float = 5.0,
-          margin: float = 0.02, config: Optional[dict] = None, label: str = "") -> Optional[Reference]:
-    """The three stages of the module docs from ``start``; None if no stage-3 plan replays."""
+          margin: float = 0.02, config: Optional[dict] = None, label: str = "", kind: str = "vtol3d",
+          max_iter: int = 500) -> Optional[Reference]:
+    """The three stages of the module docs from ``start`` on the env ``kind`` (its faithful
+    defaults: dt 0.025 s, r_tol 1 m, a 5 m tube); None if no stage-3 plan replays."""
+    _kind(kind)
     x0 = start.states[0]
     counts = [b - a for a, b in zip([0] + start.reach[:-1], start.reach)]
     history = []
-    ok, X, U, H = _solve(course, x0, counts, start.states[: sum(counts) + 1], start.actions[: sum(counts)],
-                         (0.4 * dt, 1.6 * dt), r_tol, off_path, margin)
+    ok, X, U, H = _solve(kind, course, x0, counts, start.states[: sum(counts) + 1], start.actions[: sum(counts)],
+                         (0.4 * dt, 1.6 * dt), r_tol, off_path, margin, max_iter=max_iter)
     if not ok:
         return None
     seg_t = [n * h for n, h in zip(counts, H)]
@@ -274,7 +301,7 @@ def solve(course: np.ndarray, start: Flight, dt: float = 0.025, r_tol: float = 1
     flight1 = Flight(X, U, list(np.cumsum(counts)))
     counts2 = [max(1, round(t / dt)) for t in seg_t]
     x2, u2 = _resample(flight1, counts2)
-    ok, X2, U2, H2 = _solve(course, x0, counts2, x2, u2, (0.5 * dt, 1.5 * dt), r_tol, off_path, margin)
+    ok, X2, U2, H2 = _solve(kind, course, x0, counts2, x2, u2, (0.5 * dt, 1.5 * dt), r_tol, off_path, margin, max_iter=max_iter)
     if ok:
         seg_t = [n * h for n, h in zip(counts2, H2)]
         flight1 = Flight(X2, U2, list(np.cumsum(counts2)))
@@ -283,11 +310,11 @@ def solve(course: np.ndarray, start: Flight, dt: float = 0.025, r_tol: float = 1
     counts3 = [max(1, math.ceil(t / dt - 1e-9)) for t in seg_t]
     best = None
     tried = set()
-    while tuple(counts3) not in tried:
+    while tuple(counts3) not in tried and len(tried) < 8:
         tried.add(tuple(counts3))
         x3, u3 = _resample(flight1, counts3)
-        ok, X3, U3, _ = _solve(course, x0, counts3, x3, u3, None, r_tol, off_path, margin, fixed_h=dt)
-        flown = replay(course, U3, config) if ok else None
+        ok, X3, U3, _ = _solve(kind, course, x0, counts3, x3, u3, None, r_tol, off_path, margin, fixed_h=dt, max_iter=max_iter)
+        flown = replay(course, U3, config, kind) if ok else None
         if not (ok and len(flown.reach) == len(counts3)):
             history.append(f"stage 3: {counts3} {'does not replay' if ok else 'infeasible'}")
             if best is None:
@@ -313,7 +340,8 @@ def solve(course: np.ndarray, start: Flight, dt: float = 0.025, r_tol: float = 1
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m flyonic.min_time --policy P [P ...] --seeds 1-20 --out FILE.json``: the
     reference of each course from each policy's deterministic flight, the best kept, written as
-    JSON with the policies' own times and the gaps (a row per course printed as it is solved)."""
+    JSON with the policies' own times and the gaps after every course (a row printed per course;
+    run again, it continues a file of the same policies)."""
     import argparse
     import json
     import os
@@ -322,9 +350,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     from .policy import Policy
 
     ap = argparse.ArgumentParser(prog="python -m flyonic.min_time", description=main.__doc__)
-    ap.add_argument("--policy", nargs="+", required=True, help="trained vtol3d checkpoints: starts, and the policies compared")
-    ap.add_argument("--seeds", default="1-20", help="courses: those `flyonic fly --env vtol3d --seed S` flies (a-b or a,b,c)")
+    ap.add_argument("--policy", nargs="+", required=True, help="trained vtol3d or vtol2d checkpoints (one kind): starts, and the policies compared")
+    ap.add_argument("--seeds", default="1-20", help="courses: those `flyonic fly --env KIND --seed S` flies (a-b or a,b,c)")
     ap.add_argument("--out", required=True, help="the JSON file to write (atomically)")
+    ap.add_argument("--max-iter", type=int, default=500, help="IPOPT iterations per solve (default 500)")
     args = ap.parse_args(argv)
     if "-" in args.seeds:
         lo, hi = (int(s) for s in args.seeds.split("-"))
@@ -332,22 +361,34 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     else:
         seeds = [int(s) for s in args.seeds.split(",")]
     policies = [Policy.load(p) for p in args.policy]
+    kind = policies[0].env_kind
     for p in policies:
-        if p.env_kind != KIND:
-            raise SystemExit(f"--policy {p.path}: trained on {p.env_kind}, not {KIND}")
-    print(f"transcription against the Rust transition: max |difference| {check_transcription():.1e}")
-    rows = []
+        if p.env_kind != kind or kind not in LIMITS:
+            raise SystemExit(f"--policy {p.path}: trained on {p.env_kind}; all must be of one tailsitter env ({sorted(LIMITS)})")
+    print(f"{kind} transcription against the Rust transition: max |difference| {check_transcription(kind=kind):.1e}")
+    doc = {"env": kind, "dt": 0.025, "what": "replay-verified locally optimal minimum-time plans of the full model (flyonic.min_time)",
+           "policies": [p.path for p in policies], "courses": []}
+    if os.path.exists(args.out):  # continue a file of the same policies: its courses are kept
+        with open(args.out) as f:
+            old = json.load(f)
+        if old.get("env") == kind and old.get("policies") == doc["policies"]:
+            doc["courses"] = old["courses"]
+    # Courses solved before are kept; those without a plan are tried again.
+    doc["courses"] = [row for row in doc["courses"] if "time" in row]
+    done = {row["seed"] for row in doc["courses"]}
     for seed in seeds:
-        course = course_of(seed)
+        if seed in done:
+            continue
+        course = course_of(seed, kind=kind)
         t0 = time.time()
         own, best = [], None
         for p in policies:
             flight = policy_flight(p, course)
-            done = len(flight.reach) == len(course) - 2
-            own.append(flight.reach[-1] * 0.025 if done else None)
-            if not done:
+            finished = len(flight.reach) == len(course) - 2
+            own.append(flight.reach[-1] * 0.025 if finished else None)
+            if not finished:
                 continue
-            ref = solve(course, flight, label=p.path)
+            ref = solve(course, flight, label=p.path, kind=kind, max_iter=args.max_iter)
             if ref is not None and (best is None or ref.steps < best.steps):
                 best = ref
         row = {"seed": seed, "course": np.asarray(course).tolist(), "policy_times": own}
@@ -356,15 +397,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                        segment_steps=best.segment_steps, start=best.start, history=best.history,
                        actions=best.actions.tolist(),
                        gaps=[None if t is None else t / best.time for t in own])
-        rows.append(row)
-        gaps = " ".join("–" if t is None else f"{t / best.time:.3f}" for t in own) if best else "–"
-        print(f"course {seed}: policies {[t for t in own]} s, reference {best.time if best else None} s, gaps {gaps} ({time.time() - t0:.0f} s)", flush=True)
-    doc = {"env": KIND, "dt": 0.025, "what": "replay-verified locally optimal minimum-time plans of the full model (flyonic.min_time)",
-           "policies": [p.path for p in policies], "courses": rows}
-    tmp = args.out + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(doc, f)
-    os.replace(tmp, args.out)
+        doc["courses"].append(row)
+        doc["courses"].sort(key=lambda r: r["seed"])
+        tmp = args.out + ".tmp"
+        with open(tmp, "w") as f:  # after every course, atomically: an interrupted run keeps its courses
+            json.dump(doc, f)
+        os.replace(tmp, args.out)
+        times = ", ".join("–" if t is None else f"{t:.3f}" for t in own)
+        gaps = ", ".join("–" if t is None else f"{t / best.time:.3f}" for t in own) if best else "–"
+        ref_text = f"{best.time:.3f} s" if best else "none"
+        print(f"course {seed}: policies {times} s, reference {ref_text}, gaps {gaps} ({time.time() - t0:.0f} s)", flush=True)
     return 0
 
 
