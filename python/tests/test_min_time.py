@@ -17,6 +17,9 @@ POLICY = ROOT / "results/vtol3d/checkpoint.safetensors"
 
 def test_the_transcription_is_the_rust_transition():
     assert min_time.check_transcription(rows=200, seed=3) < 1e-10
+    assert min_time.check_transcription(rows=200, seed=3, kind="vtol2d") < 1e-10
+    with pytest.raises(ValueError, match="quadrotor3d"):
+        min_time.transition_expression("quadrotor3d")
 
 
 def test_a_replay_of_a_flights_actions_is_the_flight():
