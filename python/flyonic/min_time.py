@@ -162,47 +162,43 @@ def course_of(seed: int, config: Optional[dict] = None, kind: str = "vtol3d") ->
     return np.array(env.course()[0])
 
 
-def replay(course: np.ndarray, actions: np.ndarray, config: Optional[dict] = None, kind: str = "vtol3d") -> Flight:
-    """Fly ``actions`` open loop on ``course`` in the Rust env of ``kind`` (actions clipped to
-    the limits); stops at the episode's end."""
-    env = Env(_kind(kind), config, strict_actions=False)
+def _fly(kind: str, env: Env, obs, act) -> Flight:
+    """Step ``env`` with ``act(obs, k)`` (clipped to the limits) until it returns None or the
+    episode ends, recording the states, the actions and the step of each target reached."""
     u_low, u_high = LIMITS[kind]
-    env.reset(waypoints=np.asarray(course, float))
-    states, done_actions, reach = [_row(env)], [], []
-    reached = 1
-    for a in actions:
-        a = np.clip(a, u_low, u_high)
-        _, _, terminated, truncated, info = env.step(a)
-        states.append(_row(env))
-        done_actions.append(a)
-        while info["reached"] > reached:
-            reach.append(len(done_actions))
-            reached += 1
-        if terminated or truncated:
-            break
-    return Flight(np.array(states), np.array(done_actions), reach)
-
-
-def policy_flight(policy, course: np.ndarray, deterministic: bool = True, seed: int = 0) -> Flight:
-    """A trained policy's flight on ``course`` (closed loop, the policy's own env config)."""
-    kind = _kind(policy.env_kind)
-    u_low, u_high = LIMITS[kind]
-    env = Env(kind, policy.config.get("env"), strict_actions=False)
-    obs, _ = env.reset(waypoints=np.asarray(course, float))
-    policy.seed(seed)
     states, actions, reach = [_row(env)], [], []
     reached = 1
     while True:
-        a = np.asarray(policy.act(obs, deterministic=deterministic), float)
-        obs, _, terminated, truncated, info = env.step(np.clip(a, u_low, u_high))
+        a = act(obs, len(actions))
+        if a is None:
+            break
+        a = np.clip(np.asarray(a, float), u_low, u_high)
+        obs, _, terminated, truncated, info = env.step(a)
         states.append(_row(env))
-        actions.append(np.clip(a, u_low, u_high))
+        actions.append(a)
         while info["reached"] > reached:
             reach.append(len(actions))
             reached += 1
         if terminated or truncated:
             break
     return Flight(np.array(states), np.array(actions), reach)
+
+
+def replay(course: np.ndarray, actions: np.ndarray, config: Optional[dict] = None, kind: str = "vtol3d") -> Flight:
+    """Fly ``actions`` open loop on ``course`` in the Rust env of ``kind`` (actions clipped to
+    the limits); stops at the episode's end."""
+    env = Env(_kind(kind), config, strict_actions=False)
+    obs, _ = env.reset(waypoints=np.asarray(course, float))
+    return _fly(kind, env, obs, lambda _, k: actions[k] if k < len(actions) else None)
+
+
+def policy_flight(policy, course: np.ndarray, deterministic: bool = True, seed: int = 0) -> Flight:
+    """A trained policy's flight on ``course`` (closed loop, the policy's own env config)."""
+    kind = _kind(policy.env_kind)
+    env = Env(kind, policy.config.get("env"), strict_actions=False)
+    obs, _ = env.reset(waypoints=np.asarray(course, float))
+    policy.seed(seed)
+    return _fly(kind, env, obs, lambda o, _: policy.act(o, deterministic=deterministic))
 
 
 @dataclass
