@@ -206,7 +206,7 @@ fn evaluate<'py>(
 }
 
 /// The dict of `flyonic eval --json` for the episodes `eps` of `n` envs on `seed`: the metrics and,
-/// for the flight envs, the optimality gap (`{"mean", "min", "reference", "gap"}`, docs/planning.md).
+/// for the flight envs, the optimality gap (`{"mean", "min", "reference", "gap", "reference_kind"}`, docs/planning.md).
 fn report<'py>(
     py: Python<'py>,
     choice: &EnvChoice,
@@ -228,6 +228,7 @@ fn report<'py>(
         o.set_item("min", num(g.min))?;
         o.set_item("reference", list(&g.references))?;
         o.set_item("gap", list(&g.gaps))?;
+        o.set_item("reference_kind", g.source.name())?;
         d.set_item("optimality_gap", o)?;
     }
     Ok(d)

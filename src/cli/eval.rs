@@ -177,20 +177,14 @@ pub(super) fn gap_json(g: &flyonic::plan::gap::Gaps) -> serde_json::Value {
         "min": num(g.min),
         "reference": list(&g.references),
         "gap": list(&g.gaps),
-        "reference_kind": match g.source {
-            flyonic::plan::gap::ReferenceSource::PointMass => "point_mass",
-            flyonic::plan::gap::ReferenceSource::FullModel => "full_model",
-        },
+        "reference_kind": g.source.name(),
     })
 }
 
 /// The table's optimality-gap line.
 pub(super) fn gap_line(g: &flyonic::plan::gap::Gaps) -> String {
     let c = |x: f64| flyonic::io::number_text::console(x, 4);
-    let what = match g.source {
-        flyonic::plan::gap::ReferenceSource::PointMass => "point-mass",
-        flyonic::plan::gap::ReferenceSource::FullModel => "full-model",
-    };
+    let what = g.source.name().replace('_', "-");
     let reference = match g.references.iter().flatten().next() {
         Some(r) if g.planned == 1 => format!("{what} reference {r:.3} s"),
         _ => format!("{what} references of {} courses", g.planned),

@@ -59,6 +59,17 @@ pub enum ReferenceSource {
     FullModel,
 }
 
+impl ReferenceSource {
+    /// The name in `--json` (`"reference_kind"`) and in Python's `evaluate`: `point_mass` or
+    /// `full_model`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ReferenceSource::PointMass => "point_mass",
+            ReferenceSource::FullModel => "full_model",
+        }
+    }
+}
+
 /// `norm_way` of a course (the env's path length: the N − 1 real segments).
 fn path_length(points: &[Vec3]) -> f64 {
     points[..points.len() - 1]
