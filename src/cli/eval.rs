@@ -102,10 +102,10 @@ pub fn read_courses(path: &Path) -> flyonic::Result<Vec<Vec<[f64; 3]>>> {
 /// A course: its N + 1 points `[x, y, z]`, the last one the dummy point.
 type Course = Vec<[f64; 3]>;
 
-/// The courses of a `--reference` file and the reference time of those that have one.
+/// The courses of a `--reference` file and their reference times (none where no plan replayed).
 pub struct References {
     courses: Vec<Course>,
-    times: Vec<(Course, f64)>,
+    times: Vec<Option<f64>>,
 }
 
 /// A file of `flyonic.min_time`: `{"env", "courses": [{"course": [[x, y, z], …], "time": T}, …]}`
@@ -137,24 +137,20 @@ pub fn read_references(path: &Path, kind: &str) -> flyonic::Result<References> {
     if f.courses.is_empty() {
         return Err(Error::invalid("--reference", path.display(), "holds no course"));
     }
-    let mut pairs = Vec::new();
-    for (i, r) in f.courses.iter().enumerate() {
-        match r.time {
-            Some(t) if !(t.is_finite() && t > 0.0) => {
-                return Err(Error::invalid(
-                    format!("--reference {} courses[{i}].time", path.display()),
-                    t,
-                    "must be finite and > 0 (seconds)",
-                ))
-            }
-            Some(t) => pairs.push((r.course.clone(), t)),
-            None => {}
-        }
+    if let Some((i, t)) = f
+        .courses
+        .iter()
+        .enumerate()
+        .find_map(|(i, r)| r.time.filter(|t| !(t.is_finite() && *t > 0.0)).map(|t| (i, t)))
+    {
+        return Err(Error::invalid(
+            format!("--reference {} courses[{i}].time", path.display()),
+            t,
+            "must be finite and > 0 (seconds)",
+        ));
     }
-    Ok(References {
-        courses: f.courses.into_iter().map(|r| r.course).collect(),
-        times: pairs,
-    })
+    let (courses, times) = f.courses.into_iter().map(|r| (r.course, r.time)).unzip();
+    Ok(References { courses, times })
 }
 
 fn num(x: f64) -> serde_json::Value {

@@ -113,14 +113,9 @@ impl Transition {
                 Tailsitter::ACTION_DIM,
             ),
         };
-        let opt = SimpleOptions {
-            gravity_w: cfg.gravity_w(),
-            orthonormalize: cfg.orthonormalize,
-            rotation_coefficients: cfg.rotation_coefficients,
-        };
         Ok(Transition {
             vehicle,
-            opt,
+            opt: cfg.simple_options(),
             action_dim,
         })
     }

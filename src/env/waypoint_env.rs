@@ -133,11 +133,7 @@ impl<V: Vehicle> WaypointEnv<V> {
             vehicle,
             cfg: cfg.clone(),
             source,
-            opt: SimpleOptions {
-                gravity_w: cfg.gravity_w(),
-                orthonormalize: cfg.orthonormalize,
-                rotation_coefficients: cfg.rotation_coefficients,
-            },
+            opt: cfg.simple_options(),
             reward: RewardParams {
                 phase: cfg.phase,
                 constants: *cfg.phase_params(),

@@ -323,11 +323,10 @@ pub fn optimality_gap(
 }
 
 /// The optimality gap of an evaluation of the `given` courses against given reference times
-/// (`flyonic eval --reference`): `references` holds `(course, time)` pairs, one per course with a
-/// reference; the successes of the others have none.
+/// (`flyonic eval --reference`): `references[i]` is course i's (none: its successes get no gap).
 pub fn optimality_gap_given(
     given: &[Vec<[f64; 3]>],
-    references: &[(Vec<[f64; 3]>, f64)],
+    references: &[Option<f64>],
     n_envs: usize,
     eps: &[EpisodeSummary],
 ) -> Result<Gaps> {
@@ -336,7 +335,11 @@ pub fn optimality_gap_given(
         .into_iter()
         .map(|i| v(&given[i]))
         .collect();
-    let pairs: Vec<_> = references.iter().map(|(c, t)| (v(c), *t)).collect();
+    let pairs: Vec<_> = given
+        .iter()
+        .zip(references)
+        .filter_map(|(c, t)| t.map(|t| (v(c), t)))
+        .collect();
     gap::gaps_given(&courses, eps, &pairs)
 }
 

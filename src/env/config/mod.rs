@@ -320,6 +320,16 @@ impl EnvConfig {
         }
     }
 
+    /// The options of `rigid_body_simple` this config sets: gravity, `orthonormalize` and
+    /// `rotation_coefficients` (the env's step and [`crate::env::transition::Transition`]).
+    pub fn simple_options(&self) -> crate::sim::integrate::SimpleOptions {
+        crate::sim::integrate::SimpleOptions {
+            gravity_w: self.gravity_w(),
+            orthonormalize: self.orthonormalize,
+            rotation_coefficients: self.rotation_coefficients,
+        }
+    }
+
     /// Gravity as a vector.
     pub fn gravity_w(&self) -> Vec3 {
         Vec3::from(self.gravity)

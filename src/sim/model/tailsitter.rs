@@ -103,9 +103,16 @@ pub fn vtol_model(v_b: &Vec3, actions: &[f64; 4], p: &VtolParams) -> Wrench {
 /// and thrust randomisation hand it forces that are already limited).
 pub fn vtol_wrench(v_b: &Vec3, a: &[f64; 4], p: &VtolParams) -> Wrench {
     let flow = Airflow::from_velocity(v_b);
+    let aero = aerodynamic_force_model(a, &flow, p);
+    assemble(v_b, a, &flow, p, aero)
+}
+
+/// `τ_B = aerodynamic_torque + propeller_torque`, `F_B = aero + propeller_force` for the
+/// aerodynamic force `aero` (the model's, or with the [`WingTerms`]).
+fn assemble(v_b: &Vec3, a: &[f64; 4], flow: &Airflow, p: &VtolParams, aero: Vec3) -> Wrench {
     Wrench {
-        torque_b: aerodynamic_torque_model(v_b, a, &flow, p) + propeller_torque_model(a, p),
-        force_b: aerodynamic_force_model(a, &flow, p) + propeller_force_model(a),
+        torque_b: aerodynamic_torque_model(v_b, a, flow, p) + propeller_torque_model(a, p),
+        force_b: aero + propeller_force_model(a),
     }
 }
 
@@ -117,10 +124,8 @@ pub fn vtol_wrench_with(v_b: &Vec3, a: &[f64; 4], p: &VtolParams, terms: &WingTe
         return vtol_wrench(v_b, a, p);
     }
     let flow = Airflow::from_velocity(v_b);
-    Wrench {
-        torque_b: aerodynamic_torque_model(v_b, a, &flow, p) + propeller_torque_model(a, p),
-        force_b: aerodynamic_force_with(v_b, a, &flow, p, terms) + propeller_force_model(a),
-    }
+    let aero = aerodynamic_force_with(v_b, a, &flow, p, terms);
+    assemble(v_b, a, &flow, p, aero)
 }
 
 /// [`aerodynamic_force_model`] with the [`WingTerms`]: the lift polynomial times the stall factor,
